@@ -1,0 +1,1 @@
+"""Pure-numpy rover control: path tracking, steering, speed profiles, PID loops."""

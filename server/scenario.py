@@ -1,0 +1,268 @@
+"""Scenarios: ``scenarios/*.toml`` → frozen, validated configuration.
+
+Every key has a type and a range; an unknown key, a wrong type, a non-finite or out-of-range
+value is refused with a ``ScenarioError`` naming the key by its dotted name (``drive.speed_mps``).
+Angles are given in degrees in the files (keys ending ``_deg``) and converted here, the one
+place that converts them; everything past this module is SI and radians.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from server.control.drive_controller import DriveGains
+from server.control.speed_profile import SpeedProfileConfig
+from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+"""The scenarios shipped with the project."""
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be used; ``key`` is the dotted name of the offending entry."""
+
+    def __init__(self, message: str, key: str | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.key = key
+
+
+@dataclass(frozen=True)
+class StartPose:
+    """Where the rover starts: None means the path's first waypoint, facing its first segment."""
+
+    x_m: float | None = None
+    y_m: float | None = None
+    yaw_rad: float | None = None
+
+
+@dataclass(frozen=True)
+class DriveSettings:
+    """Path-following settings [SI]."""
+
+    speed_mps: float = 0.3
+    max_speed_mps: float = 1.0
+    lookahead_m: float = 0.75
+    alpha_filter_tau_s: float = 0.25
+    speed_filter_tau_s: float = 0.25
+    goal_radius_m: float = 0.25
+    """``reached_goal`` means stopped within this distance of the last waypoint [m]."""
+    timeout_s: float = 0.0
+    """Mission time limit [s]; 0 means 60 s + 3 × path length / speed."""
+    profile: SpeedProfileConfig = field(default_factory=SpeedProfileConfig)
+    gains: DriveGains = field(default_factory=DriveGains)
+
+
+@dataclass(frozen=True)
+class TerrainSettings:
+    """The terrain STL (relative to the scenario file) and the height-field grid spacing [m]."""
+
+    file: Path = SCENARIO_DIR / "terrain" / "mars_yard.stl"
+    grid_spacing_m: float = 0.25
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario."""
+
+    name: str
+    description: str
+    path_file: Path
+    start: StartPose
+    drive: DriveSettings
+    terrain: TerrainSettings
+    rover: RoverGeometry
+    dynamics: RoverDynamics
+    physics: PhysicsConfig
+    source: Path | None = None
+
+
+RANGES: dict[str, tuple[float, float]] = {
+    "start.x_m": (-1e5, 1e5),
+    "start.y_m": (-1e5, 1e5),
+    "start.yaw_deg": (-360.0, 360.0),
+    "drive.speed_mps": (0.0, 2.0),
+    "drive.max_speed_mps": (0.01, 2.0),
+    "drive.lookahead_m": (0.1, 10.0),
+    "drive.alpha_filter_tau_s": (0.0, 5.0),
+    "drive.speed_filter_tau_s": (0.0, 5.0),
+    "drive.goal_radius_m": (0.01, 10.0),
+    "drive.timeout_s": (0.0, 86400.0),
+    "drive.profile.accel_mps2": (0.01, 5.0),
+    "drive.profile.decel_mps2": (0.01, 5.0),
+    "drive.profile.start_delay_s": (0.0, 60.0),
+    "drive.gains.drive_kp": (0.0, 1e5),
+    "drive.gains.drive_ki": (0.0, 1e5),
+    "drive.gains.drive_kd": (0.0, 1e4),
+    "drive.gains.steer_kp": (0.0, 1e6),
+    "drive.gains.steer_ki": (0.0, 1e5),
+    "drive.gains.steer_kd": (0.0, 1e5),
+    "terrain.grid_spacing_m": (0.05, 2.0),
+    "rover.chassis_length_m": (0.5, 5.0),
+    "rover.track_width_m": (0.5, 5.0),
+    "rover.wheel_radius_m": (0.05, 1.0),
+    "rover.wheel_width_m": (0.05, 1.0),
+    "rover.grousers_per_wheel": (6, 72),
+    "rover.grouser_radius_m": (0.002, 0.05),
+    "rover.chassis_mass_kg": (10.0, 5000.0),
+    "rover.axle_drop_m": (0.1, 2.0),
+    "rover.bogie_pivot_drop_m": (0.0, 1.0),
+    "rover.rocker_offset_y_m": (0.1, 2.5),
+    "rover.steer_bracket_height_m": (0.05, 1.0),
+    "rover.max_steer_deg": (5.0, 85.0),
+    "rover.rocker_mass_kg": (0.1, 500.0),
+    "rover.bogie_mass_kg": (0.1, 500.0),
+    "rover.bracket_mass_kg": (0.1, 100.0),
+    "rover.wheel_mass_kg": (0.1, 200.0),
+    "rover.rocker_pivot_x_m": (-2.0, 2.0),
+    "dynamics.drive_torque_limit_nm": (1.0, 1e4),
+    "dynamics.steer_torque_limit_nm": (1.0, 1e4),
+    "dynamics.drive_damping_nms": (0.0, 1e4),
+    "dynamics.steer_damping_nms": (0.0, 1e4),
+    "dynamics.drive_armature_kgm2": (0.0, 100.0),
+    "dynamics.steer_armature_kgm2": (0.0, 100.0),
+    "dynamics.suspension_damping_nms": (0.0, 1e4),
+    "dynamics.friction": (0.05, 3.0),
+    "dynamics.contact_timeconst_s": (0.001, 1.0),
+    "dynamics.contact_dampratio": (0.1, 10.0),
+    "dynamics.gravity_mps2": (0.0, 30.0),
+    "physics.timestep_s": (1e-4, 0.02),
+    "physics.control_period_s": (1e-4, 0.1),
+    "physics.settle_time_s": (0.0, 30.0),
+}
+"""Allowed range of every numeric key, by dotted name (units in the key's suffix)."""
+
+T = TypeVar("T")
+
+
+def _number(key: str, value: object, integer: bool) -> float:
+    """The value as a finite number within its range, or ScenarioError naming ``key``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(f"{key}: expected a number, got {type(value).__name__}", key)
+    if not math.isfinite(value):
+        raise ScenarioError(f"{key}: must be finite, got {value}", key)
+    if integer and not isinstance(value, int):
+        raise ScenarioError(f"{key}: expected an integer, got {value}", key)
+    lo, hi = RANGES[key]
+    if not lo <= value <= hi:
+        raise ScenarioError(f"{key}: {value} is outside [{lo:g}, {hi:g}]", key)
+    return float(value)
+
+
+def _section(prefix: str, table: object) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{prefix}: expected a table", prefix)
+    return table
+
+
+def _fill(cls: type[T], prefix: str, table: object, nested: dict[str, Any] | None = None) -> T:
+    """Build dataclass ``cls`` from a TOML table: numbers checked, ``_deg`` → ``_rad``."""
+    values = dict(nested or {})
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    for key, raw in _section(prefix, table).items():
+        dotted = f"{prefix}.{key}"
+        if dotted not in RANGES or key in values:
+            raise ScenarioError(f"{dotted}: unknown key", dotted)
+        if key.endswith("_deg"):
+            name = key[: -len("_deg")] + "_rad"
+            values[name] = math.radians(_number(dotted, raw, False))
+        else:
+            name = key
+            values[name] = _number(dotted, raw, fields[name].type in ("int", int))
+            if fields[name].type in ("int", int):
+                values[name] = int(values[name])
+        if name not in fields:
+            raise ScenarioError(f"{dotted}: unknown key", dotted)
+    return cls(**values)
+
+
+def _text(key: str, value: object) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(f"{key}: expected a string", key)
+    return value
+
+
+def _file(base: Path, key: str, value: object) -> Path:
+    """A file named relative to the scenario's folder; it must exist."""
+    path = (base / _text(key, value)).resolve()
+    if not path.is_file():
+        raise ScenarioError(f"{key}: file not found: {path.name}", key)
+    return path
+
+
+def _build(doc: dict[str, Any], base: Path, name: str) -> Scenario:
+    allowed = {
+        "name",
+        "description",
+        "path",
+        "start",
+        "drive",
+        "terrain",
+        "rover",
+        "dynamics",
+        "physics",
+    }
+    for key in doc:
+        if key not in allowed:
+            raise ScenarioError(f"{key}: unknown key", key)
+    path_table = _section("path", doc.get("path", {}))
+    for key in path_table:
+        if key != "file":
+            raise ScenarioError(f"path.{key}: unknown key", f"path.{key}")
+    if "file" not in path_table:
+        raise ScenarioError("path.file: missing (the desired path's file)", "path.file")
+    drive_doc = dict(_section("drive", doc.get("drive", {})))
+    profile = _fill(SpeedProfileConfig, "drive.profile", drive_doc.pop("profile", {}))
+    gains = _fill(DriveGains, "drive.gains", drive_doc.pop("gains", {}))
+    drive = _fill(DriveSettings, "drive", drive_doc, {"profile": profile, "gains": gains})
+    if drive.speed_mps > drive.max_speed_mps:
+        raise ScenarioError("drive.speed_mps: exceeds drive.max_speed_mps", "drive.speed_mps")
+    terrain_doc = dict(_section("terrain", doc.get("terrain", {})))
+    terrain_file = terrain_doc.pop("file", None)
+    terrain = _fill(TerrainSettings, "terrain", terrain_doc)
+    if terrain_file is not None:
+        terrain = dataclasses.replace(terrain, file=_file(base, "terrain.file", terrain_file))
+    physics = _fill(PhysicsConfig, "physics", doc.get("physics", {}))
+    try:
+        physics.substeps  # noqa: B018 - validates the ratio
+    except ValueError as err:
+        raise ScenarioError(
+            f"physics.control_period_s: {err}", "physics.control_period_s"
+        ) from None
+    return Scenario(
+        name=_text("name", doc.get("name", name)),
+        description=_text("description", doc.get("description", "")),
+        path_file=_file(base, "path.file", path_table["file"]),
+        start=_fill(StartPose, "start", doc.get("start", {})),
+        drive=drive,
+        terrain=terrain,
+        rover=_fill(RoverGeometry, "rover", doc.get("rover", {})),
+        dynamics=_fill(RoverDynamics, "dynamics", doc.get("dynamics", {})),
+        physics=physics,
+    )
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by name (``path1`` → ``scenarios/path1.toml``) or by file path."""
+    path = Path(name_or_path)
+    if path.suffix != ".toml" and not path.exists():
+        path = SCENARIO_DIR / f"{name_or_path}.toml"
+    if not path.is_file():
+        known = ", ".join(scenario_names())
+        raise ScenarioError(f"scenario not found: {name_or_path} (known: {known})", "scenario")
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ScenarioError(f"{path.name}: not valid TOML: {err}", "scenario") from None
+    scenario = _build(doc, path.resolve().parent, path.stem)
+    return dataclasses.replace(scenario, source=path.resolve())
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped in ``scenarios/``."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))

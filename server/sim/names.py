@@ -1,0 +1,64 @@
+"""Every MJCF name the simulation uses, in one place.
+
+Ids are resolved once from these names (see ``server.sim.rover_ids``); nothing else spells a
+name out. Wheel order is LF, LM, LB, RF, RM, RB; corner order LF, RF, LB, RB (docs/conventions.md).
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+WHEELS: Final = ("LF", "LM", "LB", "RF", "RM", "RB")
+"""Wheel order: left front, left middle, left back, right front, right middle, right back."""
+
+CORNERS: Final = ("LF", "RF", "LB", "RB")
+"""Steered corner wheels, in corner order."""
+
+SIDES: Final = ("L", "R")
+"""Rover sides: L is +y in the body frame, R is −y."""
+
+CHASSIS: Final = "chassis"
+FREE_JOINT: Final = "chassis_free"
+DIFFERENTIAL: Final = "differential"
+TERRAIN: Final = "terrain"
+CHASSIS_SITE: Final = "chassis_centre"
+
+
+def rocker(side: str) -> str:
+    """Name of the rocker body and of its pivot joint on ``side``."""
+    return f"rocker_{side}"
+
+
+def bogie(side: str) -> str:
+    """Name of the bogie body and of its pivot joint on ``side``."""
+    return f"bogie_{side}"
+
+
+def steer(corner: str) -> str:
+    """Name of the steering joint (and its bracket body) of a corner wheel."""
+    return f"steer_{corner}"
+
+
+def drive(wheel: str) -> str:
+    """Name of a wheel's drive joint (and of the wheel body)."""
+    return f"drive_{wheel}"
+
+
+def wheel_body(wheel: str) -> str:
+    """Name of a wheel body."""
+    return f"wheel_{wheel}"
+
+
+def motor(joint: str) -> str:
+    """Name of the torque actuator driving ``joint``."""
+    return f"{joint}_motor"
+
+
+def grouser(wheel: str, k: int) -> str:
+    """Name of the k-th grouser contact geom of a wheel."""
+    return f"grouser_{wheel}_{k:02d}"
+
+
+def coupling(name: str) -> str:
+    """Name of a joint-equality coupling constraint."""
+    return f"couple_{name}"

@@ -1,0 +1,120 @@
+"""The rover's parameters: one source for the MuJoCo model and the controllers.
+
+Numbers follow the seed example (chassis 2 m × 1.761 m, R_w = 0.215 m, ±60° steering,
+±500 N·m motors, Mars gravity); where a value is our own choice its docstring says why.
+Body frame: x forward, y left, z up, origin on the middle-axle line at the chassis centre.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+MARS_GRAVITY_MPS2 = 3.71
+"""Mars surface gravity [m/s²] (the seed's value)."""
+
+
+@dataclass(frozen=True)
+class RoverGeometry:
+    """Rocker-bogie geometry and masses [m, kg].
+
+    The seed's bicycle model uses L = chassis_length / 2 (centre to the corner axles) and
+    d = track_width / 2 (centre to a wheel, sideways).
+    """
+
+    chassis_length_m: float = 2.0
+    track_width_m: float = 1.761
+    wheel_radius_m: float = 0.215
+    wheel_width_m: float = 0.25
+    grousers_per_wheel: int = 30
+    grouser_radius_m: float = 0.012
+    chassis_mass_kg: float = 500.0
+    body_size_m: tuple[float, float, float] = (1.7, 1.05, 0.36)
+    axle_drop_m: float = 0.55
+    """Height of the chassis origin above the wheel axles [m]."""
+    rocker_pivot_x_m: float = 0.0
+    """Rocker pivot: over the middle wheel balances the rocker with a bogie at −L/2."""
+    bogie_pivot_drop_m: float = 0.25
+    rocker_offset_y_m: float = 0.66
+    steer_bracket_height_m: float = 0.3
+    max_steer_rad: float = math.radians(60.0)
+    rocker_mass_kg: float = 18.0
+    bogie_mass_kg: float = 12.0
+    bracket_mass_kg: float = 4.0
+    wheel_mass_kg: float = 12.0
+
+    @property
+    def L(self) -> float:
+        """Bicycle length L = chassis_length / 2 [m] (the seed's definition)."""
+        return 0.5 * self.chassis_length_m
+
+    @property
+    def d(self) -> float:
+        """Half track width d = track_width / 2 [m] (the seed's definition)."""
+        return 0.5 * self.track_width_m
+
+    @property
+    def R_w(self) -> float:
+        """Wheel radius R_w [m]."""
+        return self.wheel_radius_m
+
+    @property
+    def bogie_pivot_x_m(self) -> float:
+        """Bogie pivot halfway between the middle and back axles [m]."""
+        return -0.5 * self.L
+
+    @property
+    def ride_height_m(self) -> float:
+        """Height of the chassis origin above flat ground when settled [m]."""
+        return self.axle_drop_m + self.wheel_radius_m
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Mass of the whole rover without the arm [kg]."""
+        per_side = self.rocker_mass_kg + self.bogie_mass_kg + 2 * self.bracket_mass_kg
+        return self.chassis_mass_kg + 2 * per_side + 6 * self.wheel_mass_kg
+
+
+@dataclass(frozen=True)
+class RoverDynamics:
+    """Actuation, joint and contact parameters [SI].
+
+    The seed's joint damping (steering 10, wheel 1 N·m/(deg/s)) is for its masses; ours are
+    lighter per joint and stated per radian. Armature stands for the geared motor rotor
+    inertia reflected to the joint, and keeps the torque loops well conditioned when a wheel
+    is unloaded.
+    """
+
+    drive_torque_limit_nm: float = 500.0
+    steer_torque_limit_nm: float = 500.0
+    drive_damping_nms: float = 2.0
+    steer_damping_nms: float = 20.0
+    drive_armature_kgm2: float = 1.5
+    steer_armature_kgm2: float = 1.5
+    suspension_damping_nms: float = 40.0
+    friction: float = 0.8
+    """Wheel–ground sliding friction (the seed's static μ)."""
+    contact_timeconst_s: float = 0.02
+    contact_dampratio: float = 1.0
+    gravity_mps2: float = MARS_GRAVITY_MPS2
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Time steps [s]: MuJoCo's physics step and the controllers' period (a whole multiple)."""
+
+    timestep_s: float = 0.005
+    control_period_s: float = 0.02
+    settle_time_s: float = 1.5
+    """Physics time spent settling the rover on the terrain before the mission clock starts."""
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step; the period must be a whole multiple of the step."""
+        n = round(self.control_period_s / self.timestep_s)
+        if n < 1 or abs(n * self.timestep_s - self.control_period_s) > 1e-9:
+            raise ValueError(
+                f"control_period_s {self.control_period_s} is not a whole multiple of "
+                f"timestep_s {self.timestep_s}"
+            )
+        return n

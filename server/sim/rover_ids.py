@@ -1,0 +1,75 @@
+"""MJCF names resolved to ids and state addresses, once per compiled model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from server.sim import names
+
+
+def _joint_qpos(m: mujoco.MjModel, joint: str) -> int:
+    return int(m.jnt_qposadr[m.joint(joint).id])
+
+
+def _joint_dof(m: mujoco.MjModel, joint: str) -> int:
+    return int(m.jnt_dofadr[m.joint(joint).id])
+
+
+def _index(values: list[int]) -> NDArray[np.intp]:
+    return np.asarray(values, dtype=np.intp)
+
+
+@dataclass(frozen=True)
+class RoverIds:
+    """Addresses into MjData for the rover (arrays in wheel / corner order)."""
+
+    free_qpos: int
+    free_dof: int
+    chassis_body: int
+    steer_qpos: NDArray[np.intp]
+    steer_dof: NDArray[np.intp]
+    drive_qpos: NDArray[np.intp]
+    drive_dof: NDArray[np.intp]
+    suspension_qpos: NDArray[np.intp]
+    """rocker_L, rocker_R, bogie_L, bogie_R, differential."""
+    drive_act: NDArray[np.intp]
+    steer_act: NDArray[np.intp]
+    geom_wheel: NDArray[np.intp]
+    """For every geom id, the index of the wheel it belongs to (wheel order), or −1."""
+    terrain_geom: int
+    grouser_geoms: NDArray[np.intp]
+    """Every grouser contact geom, all wheels."""
+    grouser_wheel_body: NDArray[np.intp]
+    """For each grouser geom, the id of its wheel body."""
+
+    @classmethod
+    def resolve(cls, m: mujoco.MjModel) -> RoverIds:
+        """Resolve every rover name in ``m``; raises KeyError naming a missing element."""
+        geom_wheel = np.full(m.ngeom, -1, dtype=np.intp)
+        for w, wheel in enumerate(names.WHEELS):
+            body = m.body(names.wheel_body(wheel)).id
+            geom_wheel[m.geom_bodyid == body] = w
+        grousers = _index(
+            [i for i in range(m.ngeom) if (m.geom(i).name or "").startswith("grouser_")]
+        )
+        suspension = [names.rocker("L"), names.rocker("R"), names.bogie("L"), names.bogie("R")]
+        return cls(
+            free_qpos=_joint_qpos(m, names.FREE_JOINT),
+            free_dof=_joint_dof(m, names.FREE_JOINT),
+            chassis_body=int(m.body(names.CHASSIS).id),
+            steer_qpos=_index([_joint_qpos(m, names.steer(c)) for c in names.CORNERS]),
+            steer_dof=_index([_joint_dof(m, names.steer(c)) for c in names.CORNERS]),
+            drive_qpos=_index([_joint_qpos(m, names.drive(w)) for w in names.WHEELS]),
+            drive_dof=_index([_joint_dof(m, names.drive(w)) for w in names.WHEELS]),
+            suspension_qpos=_index([_joint_qpos(m, j) for j in [*suspension, names.DIFFERENTIAL]]),
+            drive_act=_index([m.actuator(names.motor(names.drive(w))).id for w in names.WHEELS]),
+            steer_act=_index([m.actuator(names.motor(names.steer(c))).id for c in names.CORNERS]),
+            geom_wheel=geom_wheel,
+            terrain_geom=int(m.geom(names.TERRAIN).id),
+            grouser_geoms=grousers,
+            grouser_wheel_body=np.asarray(m.geom_bodyid[grousers], dtype=np.intp),
+        )

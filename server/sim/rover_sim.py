@@ -1,0 +1,256 @@
+"""The simulated rover: MuJoCo model and data, one owner, read and actuated by index.
+
+Only the simulation thread calls these methods. Readers get copies (``RoverSense``), never
+views into MjData.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from server.sim import names
+from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
+from server.sim.rover_ids import RoverIds
+from server.sim.rover_model import COLLIDE_TERRAIN_TYPE, add_rover
+from server.sim.terrain import HeightGrid, add_height_field
+
+TERRAIN_CONAFFINITY = 2
+SETTLE_DAMPING_NMS = 2000.0
+"""Drive and steering damping while settling [N·m·s/rad]: a brake that cannot oscillate."""
+PLACEMENT_CLEARANCE_M = 0.03
+"""Gap between the lowest grouser and the ground when the rover is placed [m]."""
+
+GROUSER_CULL_MARGIN_M = 0.02
+"""Grousers up to this height above their axle stay active [m]."""
+
+WARNING_NAMES = (
+    "inertia",
+    "contact_full",
+    "constraint_full",
+    "bad_qpos",
+    "bad_qvel",
+    "bad_qacc",
+    "bad_ctrl",
+)
+"""Names of MuJoCo's warning counters, in ``mjtWarning`` order."""
+
+
+class RoverSense(NamedTuple):
+    """What the rover's sensors report at one instant (world frame, SI units, radians)."""
+
+    t: float
+    x: float
+    y: float
+    z: float
+    roll: float
+    pitch: float
+    yaw: float
+    v: float
+    """Chassis speed along its own x axis [m/s]."""
+    yaw_rate: float
+    """World-frame yaw rate [rad/s]."""
+    steer: NDArray[np.float64]
+    """Corner steering angles [rad], corner order."""
+    steer_rate: NDArray[np.float64]
+    omega: NDArray[np.float64]
+    """Wheel speeds [rad/s], wheel order."""
+    suspension: NDArray[np.float64]
+    """rocker_L, rocker_R, bogie_L, bogie_R, differential [rad]."""
+    contact: NDArray[np.bool_]
+    """Whether each wheel touches the terrain, wheel order."""
+
+
+def quat_to_rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Roll, pitch, yaw [rad] (z-y-x Tait–Bryan) of a unit quaternion (w-x-y-z)."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (w-x-y-z) of z-y-x Tait–Bryan angles [rad]."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+def build_world_spec(
+    grid: HeightGrid, geo: RoverGeometry, dyn: RoverDynamics, physics: PhysicsConfig
+) -> mujoco.MjSpec:
+    """MjSpec of the terrain height field and the rover (radians, implicit-fast integrator)."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.modelname = "rovertwin"
+    spec.option.timestep = physics.timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    _, geom = add_height_field(spec, grid, name=names.TERRAIN)
+    geom.contype = 1
+    geom.conaffinity = TERRAIN_CONAFFINITY
+    geom.friction = [dyn.friction, 0.005, 0.0001]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+    add_rover(spec, geo, dyn, pos=(grid.x0 + 1.0, grid.y0 + 1.0, grid.z_max + 2.0))
+    return spec
+
+
+class RoverSim:
+    """Owns ``MjModel``/``MjData`` for the rover on its terrain."""
+
+    def __init__(
+        self,
+        grid: HeightGrid,
+        geo: RoverGeometry,
+        dyn: RoverDynamics,
+        physics: PhysicsConfig,
+    ) -> None:
+        self.grid = grid
+        self.geometry = geo
+        self.dynamics = dyn
+        self.physics = physics
+        self.substeps = physics.substeps
+        self.spec = build_world_spec(grid, geo, dyn, physics)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.ids = RoverIds.resolve(self.model)
+        self._nominal_damping = self.model.dof_damping.copy()
+        self._warnings_seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
+        self._warnings_total = 0
+
+    # -- placement -------------------------------------------------------------------------
+    def place(self, x: float, y: float, yaw: float) -> None:
+        """Put the rover at (x, y) [m] facing ``yaw`` [rad], tilted to the ground, then settle.
+
+        The chassis is placed a few cm above the terrain plane fitted under its six wheels,
+        joints at zero; it then settles for ``settle_time_s`` with the wheels braked, and the
+        clock restarts at 0.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        roll, pitch, z = self._ground_attitude(x, y, yaw)
+        adr = self.ids.free_qpos
+        d.qpos[adr : adr + 3] = (x, y, z)
+        d.qpos[adr + 3 : adr + 7] = rpy_to_quat(roll, pitch, yaw)
+        mujoco.mj_forward(m, d)
+        self.settle()
+
+    def _ground_attitude(self, x: float, y: float, yaw: float) -> tuple[float, float, float]:
+        """Roll, pitch [rad] and chassis height [m] that rest the rover on the local ground plane.
+
+        A least-squares plane z = a + b·x_b + c·y_b through the terrain under the six wheels
+        (x_b forward, y_b left): pitch = −atan(b), roll = atan(c).
+        """
+        geo = self.geometry
+        xb = np.array([geo.L, 0.0, -geo.L, geo.L, 0.0, -geo.L])
+        yb = np.array([geo.d, geo.d, geo.d, -geo.d, -geo.d, -geo.d])
+        c, s = math.cos(yaw), math.sin(yaw)
+        hz = np.asarray(self.grid.height_at(x + c * xb - s * yb, y + s * xb + c * yb))
+        design = np.column_stack([np.ones(6), xb, yb])
+        (a, b, cc), *_ = np.linalg.lstsq(design, hz, rcond=None)
+        pitch, roll = -math.atan(b), math.atan(cc)
+        lift = geo.ride_height_m / math.cos(pitch) / math.cos(roll)
+        return roll, pitch, float(a) + lift + PLACEMENT_CLEARANCE_M + float(np.ptp(hz)) * 0.5
+
+    def settle(self) -> None:
+        """Let the rover come to rest on the ground with its wheels braked; time restarts at 0."""
+        m, d = self.model, self.data
+        dofs = np.concatenate([self.ids.drive_dof, self.ids.steer_dof])
+        m.dof_damping[dofs] = SETTLE_DAMPING_NMS
+        d.ctrl[:] = 0.0
+        mujoco.mj_step(m, d, nstep=max(1, round(self.physics.settle_time_s / m.opt.timestep)))
+        m.dof_damping[:] = self._nominal_damping
+        d.time = 0.0
+        d.qvel[self.ids.drive_dof] = 0.0
+        self._warnings_seen[:] = d.warning.number
+        self._warnings_total = int(self._warnings_seen.sum())
+
+    # -- the control interface -------------------------------------------------------------
+    def sense(self) -> RoverSense:
+        """Read pose, speeds, joint encoders and wheel contacts (copies)."""
+        d, ids = self.data, self.ids
+        q = d.qpos
+        a = ids.free_qpos
+        w, qx, qy, qz = float(q[a + 3]), float(q[a + 4]), float(q[a + 5]), float(q[a + 6])
+        roll, pitch, yaw = quat_to_rpy(w, qx, qy, qz)
+        b = ids.free_dof
+        vel = d.qvel
+        fwd = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + w * qz), 2 * (qx * qz - w * qy))
+        v = fwd[0] * vel[b] + fwd[1] * vel[b + 1] + fwd[2] * vel[b + 2]
+        up = (2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy))
+        yaw_rate = up[0] * vel[b + 3] + up[1] * vel[b + 4] + up[2] * vel[b + 5]
+        return RoverSense(
+            t=float(d.time),
+            x=float(q[a]),
+            y=float(q[a + 1]),
+            z=float(q[a + 2]),
+            roll=roll,
+            pitch=pitch,
+            yaw=yaw,
+            v=float(v),
+            yaw_rate=float(yaw_rate),
+            steer=q[ids.steer_qpos],
+            steer_rate=vel[ids.steer_dof],
+            omega=vel[ids.drive_dof],
+            suspension=q[ids.suspension_qpos],
+            contact=self.wheel_contacts(),
+        )
+
+    def wheel_contacts(self) -> NDArray[np.bool_]:
+        """Per wheel (wheel order): does any of its geoms touch the terrain now."""
+        d = self.data
+        flags = np.zeros(len(names.WHEELS), dtype=np.bool_)
+        if d.ncon:
+            wheel = self.ids.geom_wheel[d.contact.geom[: d.ncon]]
+            flags[wheel[wheel >= 0]] = True
+        return flags
+
+    def actuate(self, drive_torque: NDArray[np.float64], steer_torque: NDArray[np.float64]) -> None:
+        """Write motor torques [N·m] (wheel order, corner order) for the next physics steps."""
+        self.data.ctrl[self.ids.drive_act] = drive_torque
+        self.data.ctrl[self.ids.steer_act] = steer_torque
+
+    def advance(self) -> None:
+        """Step the physics through one control period."""
+        self._cull_upper_grousers()
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+
+    def _cull_upper_grousers(self) -> None:
+        """Let only the grousers below their wheel's axle collide during the next period.
+
+        Ground above a wheel's axle is a step higher than R_w, which the paths never hold;
+        the lower half of each wheel carries every contact, and MuJoCo skips half the
+        grouser–terrain pairs. A wheel turns < 0.03 rad in one control period, so the set
+        is refreshed each period with a margin of GROUSER_CULL_MARGIN_M above the axle.
+        """
+        ids, m, d = self.ids, self.model, self.data
+        below = d.geom_xpos[ids.grouser_geoms, 2] < (
+            d.xpos[ids.grouser_wheel_body, 2] + GROUSER_CULL_MARGIN_M
+        )
+        m.geom_contype[ids.grouser_geoms] = np.where(below, COLLIDE_TERRAIN_TYPE, 0)
+
+    def new_warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised since the last call (name → count); empty when none."""
+        now = self.data.warning.number
+        if int(now.sum()) == self._warnings_total:
+            return {}
+        self._warnings_total = int(now.sum())
+        diff = now - self._warnings_seen
+        self._warnings_seen[:] = now
+        return {WARNING_NAMES[i]: int(diff[i]) for i in np.flatnonzero(diff)}
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]: the one clock."""
+        return float(self.data.time)

@@ -1,0 +1,35 @@
+"""The immutable state the twin publishes after every control step, for any reader thread."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.mission_modes import Mode
+from server.telemetry import FrameLayout
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """One published instant: the telemetry frame plus the mission's discrete state.
+
+    ``frame`` is a read-only copy; ``snapshot["x"]`` reads a column by name.
+    """
+
+    seq: int
+    t: float
+    mode: Mode
+    frame: NDArray[np.float64]
+    layout: FrameLayout
+    path: NDArray[np.float64]
+    path_version: int
+    speed_set_mps: float
+    faults: tuple[str, ...] = ()
+    warnings: Mapping[str, int] = field(default_factory=dict)
+    failure_reason: str | None = None
+
+    def __getitem__(self, name: str) -> float:
+        return float(self.frame[self.layout.index[name]])

@@ -1,0 +1,146 @@
+"""Telemetry: the named columns of one control step, and the log of a whole run.
+
+A frame is one float64 row; its layout names every column. The twin fills one frame per
+control step; the log stores them; the report and the API read columns by name.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.sim.names import CORNERS, WHEELS
+
+PHASES = ("idle", "driving", "arm", "done", "failed")
+"""Mission phases, in the order of their numeric code in the ``phase`` column."""
+
+
+def _per(prefix: str, keys: Iterable[str], suffix: str = "") -> list[str]:
+    return [f"{prefix}_{k}{suffix}" for k in keys]
+
+
+ROVER_COLUMNS: tuple[str, ...] = (
+    "t",
+    "phase",
+    "x",
+    "y",
+    "z",
+    "roll",
+    "pitch",
+    "yaw",
+    "v",
+    "v_cmd",
+    "yaw_rate",
+    "alpha",
+    "curvature_cmd",
+    "cross_track",
+    "remaining",
+    "lookahead_x",
+    "lookahead_y",
+    *_per("steer", CORNERS),
+    *_per("steer", CORNERS, "_cmd"),
+    *_per("omega", WHEELS),
+    *_per("omega", WHEELS, "_cmd"),
+    *_per("tau_drive", WHEELS),
+    *_per("tau_steer", CORNERS),
+    "rocker_L",
+    "rocker_R",
+    "bogie_L",
+    "bogie_R",
+    "differential",
+    *_per("contact", WHEELS),
+)
+"""Columns of the rover, SI units and radians (docs/telemetry.md lists them with units)."""
+
+
+class FrameLayout:
+    """Column names ↔ indices of a telemetry frame."""
+
+    def __init__(self, names: Iterable[str]) -> None:
+        self.names: tuple[str, ...] = tuple(names)
+        if len(set(self.names)) != len(self.names):
+            raise ValueError("telemetry column names must be unique")
+        self.index: dict[str, int] = {n: i for i, n in enumerate(self.names)}
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def span(self, first: str, count: int) -> slice:
+        """The slice of ``count`` consecutive columns starting at ``first``."""
+        i = self.index[first]
+        if self.names[i + count - 1 : i + count] == ():
+            raise KeyError(first)
+        return slice(i, i + count)
+
+    def new_frame(self) -> NDArray[np.float64]:
+        """A zeroed frame."""
+        return np.zeros(len(self.names))
+
+
+class TelemetryLog:
+    """All frames of a run, in a growing array (amortised O(1) append)."""
+
+    def __init__(self, layout: FrameLayout, capacity: int = 4096) -> None:
+        self.layout = layout
+        self._rows = np.empty((capacity, len(layout)))
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def append(self, frame: NDArray[np.float64]) -> None:
+        """Store a copy of ``frame``."""
+        if self._n == self._rows.shape[0]:
+            grown = np.empty((2 * self._rows.shape[0], len(self.layout)))
+            grown[: self._n] = self._rows[: self._n]
+            self._rows = grown
+        self._rows[self._n] = frame
+        self._n += 1
+
+    def clear(self) -> None:
+        """Forget every frame."""
+        self._n = 0
+
+    @property
+    def rows(self) -> NDArray[np.float64]:
+        """The frames so far, shape (n, columns) (a read-only view)."""
+        view = self._rows[: self._n]
+        view.flags.writeable = False
+        return view
+
+    def columns(self) -> dict[str, NDArray[np.float64]]:
+        """Column name → values (copies)."""
+        rows = self._rows[: self._n]
+        return {name: rows[:, i].copy() for i, name in enumerate(self.layout.names)}
+
+
+def write_csv(columns: Mapping[str, NDArray[np.float64]], path: Path) -> None:
+    """Write telemetry as CSV with a header; ``phase`` and ``arm_mode`` are written as names."""
+    path.write_text(csv_text(columns), encoding="utf-8")
+
+
+def csv_text(columns: Mapping[str, NDArray[np.float64]]) -> str:
+    """Telemetry as CSV text (numbers with 9 significant digits)."""
+    from server.mission_modes import ARM_MODES
+
+    names = list(columns)
+    n = len(next(iter(columns.values()))) if names else 0
+    text: dict[str, list[str]] = {}
+    for name in names:
+        values = columns[name]
+        if name == "phase":
+            text[name] = [PHASES[int(v)] for v in values]
+        elif name == "arm_mode":
+            text[name] = [ARM_MODES[int(v)] for v in values]
+        else:
+            text[name] = [f"{v:.9g}" for v in values]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(names)
+    writer.writerows(zip(*(text[name] for name in names), strict=True) if n else [])
+    return buf.getvalue()

@@ -1,0 +1,326 @@
+"""The twin: one clock, one writer, commands in, snapshots out.
+
+Only the thread that calls ``step`` touches MuJoCo and the controllers. Other threads call
+``submit`` (a typed command, applied at the start of the next step) or read ``snapshot``
+(an immutable object replaced atomically). The step order is fixed::
+
+    drain commands → sense → mission → pure pursuit → Ackermann → PID → safety gate
+    → actuate → record → physics substeps → publish snapshot
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server import commands as cmd
+from server.control.drive_controller import DriveConfig, DriveController, DriveOutput
+from server.mission_modes import Mode
+from server.path_files import PathError, load_path_file
+from server.safety_gate import gate_torques
+from server.scenario import Scenario
+from server.sim.rover_sim import RoverSense, RoverSim
+from server.sim.terrain import HeightGrid, load_stl_height_grid
+from server.snapshot import Snapshot
+from server.telemetry import PHASES, ROVER_COLUMNS, FrameLayout, TelemetryLog
+
+EDGE_MARGIN_M = 2.0
+"""A path must keep this far inside the terrain's edges [m] (the rover's half length + room)."""
+
+_PHASE_OF_MODE = {
+    Mode.IDLE: PHASES.index("idle"),
+    Mode.DRIVING: PHASES.index("driving"),
+    Mode.PAUSED: PHASES.index("driving"),
+    Mode.ARM: PHASES.index("arm"),
+    Mode.DONE: PHASES.index("done"),
+    Mode.FAILED: PHASES.index("failed"),
+}
+
+
+def drive_config(scenario: Scenario) -> DriveConfig:
+    """The drive controller's settings from a scenario (geometry from the rover's)."""
+    geo, dyn, drv = scenario.rover, scenario.dynamics, scenario.drive
+    return DriveConfig(
+        L=geo.L,
+        d=geo.d,
+        R_w=geo.R_w,
+        max_steer_rad=geo.max_steer_rad,
+        lookahead_m=drv.lookahead_m,
+        alpha_filter_tau_s=drv.alpha_filter_tau_s,
+        speed_filter_tau_s=drv.speed_filter_tau_s,
+        speed_profile=drv.profile,
+        gains=drv.gains,
+        drive_torque_limit_nm=dyn.drive_torque_limit_nm,
+        steer_torque_limit_nm=dyn.steer_torque_limit_nm,
+    )
+
+
+def check_on_terrain(waypoints: NDArray[np.float64], grid: HeightGrid) -> None:
+    """Raise PathError naming the first waypoint closer than EDGE_MARGIN_M to the terrain edge."""
+    dist = np.asarray(grid.distance_to_edge(waypoints[:, 0], waypoints[:, 1]))
+    bad = np.flatnonzero(dist < EDGE_MARGIN_M)
+    if bad.size:
+        i = int(bad[0])
+        x, y = waypoints[i]
+        raise PathError(
+            f"waypoint {i} ({x:.2f}, {y:.2f}) is off the terrain or within {EDGE_MARGIN_M:g} m "
+            f"of its edge (terrain x {grid.x0:.1f}..{grid.x1:.1f}, y {grid.y0:.1f}..{grid.y1:.1f})",
+            field="waypoints",
+            index=i,
+        )
+
+
+def start_pose(
+    scenario: Scenario, waypoints: NDArray[np.float64], from_path: bool
+) -> tuple[float, float, float]:
+    """Start x, y [m], yaw [rad]: the scenario's, or the first waypoint facing the first segment."""
+    dx, dy = waypoints[1] - waypoints[0]
+    path_pose = (float(waypoints[0, 0]), float(waypoints[0, 1]), math.atan2(dy, dx))
+    s = scenario.start
+    if from_path:
+        return path_pose
+    return (
+        path_pose[0] if s.x_m is None else s.x_m,
+        path_pose[1] if s.y_m is None else s.y_m,
+        path_pose[2] if s.yaw_rad is None else s.yaw_rad,
+    )
+
+
+class Twin:
+    """The rover twin for one scenario; see the module docstring for the threading rules."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        waypoints: NDArray[np.float64] | None = None,
+        grid: HeightGrid | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.grid = grid or load_stl_height_grid(
+            scenario.terrain.file, spacing_m=scenario.terrain.grid_spacing_m
+        )
+        self._path_from_user = waypoints is not None
+        path = load_path_file(scenario.path_file) if waypoints is None else waypoints
+        check_on_terrain(path, self.grid)
+        self.sim = RoverSim(self.grid, scenario.rover, scenario.dynamics, scenario.physics)
+        self.dt = scenario.physics.control_period_s
+        self.drive = DriveController(drive_config(scenario), path, self.dt)
+        self.layout = FrameLayout(ROVER_COLUMNS)
+        self.log = TelemetryLog(self.layout)
+        self._frame = self.layout.new_frame()
+        self._commands: queue.SimpleQueue[cmd.Command] = queue.SimpleQueue()
+        self._path = path.copy()
+        self._path.flags.writeable = False
+        self._path_version = 1
+        self._v_set = scenario.drive.speed_mps
+        self._mode = Mode.IDLE
+        self._t0 = 0.0
+        self._failure: str | None = None
+        self._faults: list[str] = []
+        self._warnings: dict[str, int] = {}
+        self._last: DriveOutput | None = None
+        self._seq = 0
+        self._resolve_columns()
+        self._place_at_start()
+        self._snapshot = self._make_snapshot()
+
+    # -- the public surface ----------------------------------------------------------------
+    def submit(self, command: cmd.Command) -> None:
+        """Queue a command (any thread); it takes effect at the start of the next step."""
+        self._commands.put(command)
+
+    @property
+    def snapshot(self) -> Snapshot:
+        """The latest published state (any thread)."""
+        return self._snapshot
+
+    @property
+    def mode(self) -> Mode:
+        """The mission mode (simulation thread)."""
+        return self._mode
+
+    @property
+    def path(self) -> NDArray[np.float64]:
+        """The desired path (read-only)."""
+        return self._path
+
+    @property
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo warnings raised so far in this run (name → count)."""
+        return dict(self._warnings)
+
+    @property
+    def failure_reason(self) -> str | None:
+        """Why the mission failed, if it did."""
+        return self._failure
+
+    def mission_timeout_s(self) -> float:
+        """The mission's time limit [s]: the scenario's, or 60 s + 3 × length / speed."""
+        if self.scenario.drive.timeout_s > 0:
+            return self.scenario.drive.timeout_s
+        return 60.0 + 3.0 * self.drive.pursuit.length_m / max(self._v_set, 0.05)
+
+    # -- one control step ------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance the twin by one control period (simulation thread only)."""
+        self._drain_commands()
+        s = self.sim.sense()
+        tau_drive, tau_steer = self._control(s)
+        tau_drive, bad_d = gate_torques(tau_drive, self.scenario.dynamics.drive_torque_limit_nm)
+        tau_steer, bad_s = gate_torques(tau_steer, self.scenario.dynamics.steer_torque_limit_nm)
+        if bad_d or bad_s:
+            self._fail("controller_error: non-finite torque command")
+        self.sim.actuate(tau_drive, tau_steer)
+        self._record(s, tau_drive, tau_steer)
+        self.sim.advance()
+        self._note_warnings()
+        self._snapshot = self._make_snapshot()
+
+    def _control(self, s: RoverSense) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Mission logic and the drive controller; returns drive and steering torques [N·m]."""
+        if self._mode is Mode.DRIVING:
+            out = self.drive.step(
+                s.t - self._t0, (s.x, s.y, s.yaw), s.v, s.steer, s.steer_rate, s.omega, self._v_set
+            )
+            self._last = out
+            if out.arrived:
+                self._mode = Mode.DONE
+            elif s.t - self._t0 > self.mission_timeout_s():
+                self._fail("timeout: the rover did not reach the end of the path in time")
+            return out.tau_drive, out.tau_steer
+        return self.drive.hold(s.steer, s.steer_rate, s.omega)
+
+    # -- commands --------------------------------------------------------------------------
+    def _drain_commands(self) -> None:
+        while True:
+            try:
+                command = self._commands.get_nowait()
+            except queue.Empty:
+                return
+            self._apply(command)
+
+    def _apply(self, command: cmd.Command) -> None:
+        match command:
+            case cmd.SetPath(waypoints=w):
+                self._path = w.copy()
+                self._path.flags.writeable = False
+                self._path_version += 1
+                self.drive.set_path(self._path)
+            case cmd.SetSpeed(speed_mps=v):
+                self._v_set = v
+            case cmd.StartMission():
+                if self._mode in (Mode.IDLE, Mode.DONE, Mode.FAILED):
+                    self._mode = Mode.DRIVING
+                    self._t0 = self.sim.time
+                    self._failure = None
+                    self.drive.reset()
+            case cmd.PauseMission():
+                if self._mode is Mode.DRIVING:
+                    self._mode = Mode.PAUSED
+                    self.drive.profile.reset()
+                    self.drive.speed_filter.reset()
+            case cmd.ResumeMission():
+                if self._mode is Mode.PAUSED:
+                    self._mode = Mode.DRIVING
+            case cmd.StopMission():
+                if self._mode in (Mode.DRIVING, Mode.PAUSED):
+                    self._mode = Mode.IDLE
+            case cmd.ResetMission():
+                self._place_at_start()
+
+    def _place_at_start(self) -> None:
+        x, y, yaw = start_pose(self.scenario, self._path, self._path_from_user)
+        self.sim.place(x, y, yaw)
+        self.drive.reset()
+        self.log.clear()
+        self._mode = Mode.IDLE
+        self._failure = None
+        self._last = None
+        self._warnings = {}
+
+    def _fail(self, reason: str) -> None:
+        self._mode = Mode.FAILED
+        self._failure = reason
+
+    def _note_warnings(self) -> None:
+        new = self.sim.new_warnings()
+        for name, count in new.items():
+            self._warnings[name] = self._warnings.get(name, 0) + count
+
+    # -- telemetry -------------------------------------------------------------------------
+    def _resolve_columns(self) -> None:
+        ix = self.layout.index
+        self._scalar_cols = [
+            ix[n] for n in ("t", "x", "y", "z", "roll", "pitch", "yaw", "v", "yaw_rate")
+        ]
+        self._i_phase = ix["phase"]
+        self._cmd_cols = [
+            ix[n]
+            for n in (
+                "v_cmd",
+                "alpha",
+                "curvature_cmd",
+                "cross_track",
+                "remaining",
+                "lookahead_x",
+                "lookahead_y",
+            )
+        ]
+        self._span_steer = self.layout.span("steer_LF", 4)
+        self._span_steer_cmd = self.layout.span("steer_LF_cmd", 4)
+        self._span_omega = self.layout.span("omega_LF", 6)
+        self._span_omega_cmd = self.layout.span("omega_LF_cmd", 6)
+        self._span_tau_drive = self.layout.span("tau_drive_LF", 6)
+        self._span_tau_steer = self.layout.span("tau_steer_LF", 4)
+        self._span_susp = self.layout.span("rocker_L", 5)
+        self._span_contact = self.layout.span("contact_LF", 6)
+
+    def _record(
+        self, s: RoverSense, tau_drive: NDArray[np.float64], tau_steer: NDArray[np.float64]
+    ) -> None:
+        f = self._frame
+        f[self._scalar_cols] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
+        f[self._i_phase] = _PHASE_OF_MODE[self._mode]
+        o = self._last
+        if o is not None:
+            p = o.pursuit
+            v_cmd = o.v_cmd if self._mode is Mode.DRIVING else 0.0
+            f[self._cmd_cols] = (
+                v_cmd,
+                o.alpha,
+                o.curvature,
+                p.cross_track_m,
+                p.remaining_m,
+                p.lookahead_x,
+                p.lookahead_y,
+            )
+        f[self._span_steer] = s.steer
+        f[self._span_steer_cmd] = self.drive.steer_cmd
+        f[self._span_omega] = s.omega
+        f[self._span_omega_cmd] = self.drive.omega_cmd
+        f[self._span_tau_drive] = tau_drive
+        f[self._span_tau_steer] = tau_steer
+        f[self._span_susp] = s.suspension
+        f[self._span_contact] = s.contact
+        self.log.append(f)
+
+    def _make_snapshot(self) -> Snapshot:
+        frame = self._frame.copy()
+        frame.flags.writeable = False
+        self._seq += 1
+        return Snapshot(
+            seq=self._seq,
+            t=self.sim.time,
+            mode=self._mode,
+            frame=frame,
+            layout=self.layout,
+            path=self._path,
+            path_version=self._path_version,
+            speed_set_mps=self._v_set,
+            faults=tuple(self._faults),
+            warnings=dict(self._warnings),
+            failure_reason=self._failure,
+        )
