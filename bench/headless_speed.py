@@ -24,10 +24,9 @@ def replay_physics(scenario_name: str, torques: np.ndarray) -> float:
     """Wall time [s] of stepping the physics alone with recorded torques (one row a period)."""
     twin = Twin(load_scenario(scenario_name))
     sim = twin.sim
-    drive, steer = torques[:, :6], torques[:, 6:]
     t0 = time.perf_counter()
-    for i in range(len(torques)):
-        sim.actuate(drive[i], steer[i])
+    for row in torques:
+        sim.actuate(row)
         sim.advance()
     return time.perf_counter() - t0
 

@@ -12,6 +12,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from tqdm import tqdm
 
@@ -43,11 +44,17 @@ def _speed(text: str) -> float:
     return value
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (exit code 2) instead of a usage block."""
+
+    def error(self, message: str) -> NoReturn:
+        name = self.prog.split()[0]
+        self.exit(EXIT_BAD_INPUT, f"{name}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rovertwin", description="A digital twin of a Mars rover (MuJoCo)."
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="rovertwin", description="A digital twin of a Mars rover (MuJoCo).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     run = sub.add_parser("run", help="run a mission headless, as fast as possible, with a report")
     run.add_argument("scenario", help="scenario name (path1, path2) or a .toml file")
     run.add_argument("--path", help="desired path: CSV, JSON or FILE.mat[:STRUCT]")
@@ -122,7 +129,10 @@ def _summary(metrics: dict[str, object], out_dir: Path) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rovertwin`` console script."""
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as stop:  # argparse: --help (0) or a usage error (2)
+        return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
     try:
         if args.command == "run":
             return _run(args)

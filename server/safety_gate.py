@@ -6,10 +6,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 
-def gate_torques(tau: NDArray[np.float64], limit: float) -> tuple[NDArray[np.float64], bool]:
-    """Clip torques [N·m] to ±limit; a non-finite command becomes 0 and is reported (True)."""
-    finite = np.isfinite(tau)
-    bad = not bool(finite.all())
+def gate_torques(
+    tau: NDArray[np.float64], limit: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], bool]:
+    """Clip torques [N·m] to ±limit (per motor); a non-finite command becomes 0 (reported True)."""
+    bad = not np.isfinite(tau.sum())
     if bad:
-        tau = np.where(finite, tau, 0.0)
+        tau = np.where(np.isfinite(tau), tau, 0.0)
     return np.clip(tau, -limit, limit), bad

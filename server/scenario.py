@@ -119,6 +119,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "rover.bogie_mass_kg": (0.1, 500.0),
     "rover.bracket_mass_kg": (0.1, 100.0),
     "rover.wheel_mass_kg": (0.1, 200.0),
+    "rover.differential_mass_kg": (0.1, 100.0),
     "rover.rocker_pivot_x_m": (-2.0, 2.0),
     "dynamics.drive_torque_limit_nm": (1.0, 1e4),
     "dynamics.steer_torque_limit_nm": (1.0, 1e4),

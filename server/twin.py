@@ -107,6 +107,7 @@ class Twin:
         check_on_terrain(path, self.grid)
         self.sim = RoverSim(self.grid, scenario.rover, scenario.dynamics, scenario.physics)
         self.dt = scenario.physics.control_period_s
+        self._torque_limits = self.sim.torque_limits
         self.drive = DriveController(drive_config(scenario), path, self.dt)
         self.layout = FrameLayout(ROVER_COLUMNS)
         self.log = TelemetryLog(self.layout)
@@ -168,19 +169,17 @@ class Twin:
         """Advance the twin by one control period (simulation thread only)."""
         self._drain_commands()
         s = self.sim.sense()
-        tau_drive, tau_steer = self._control(s)
-        tau_drive, bad_d = gate_torques(tau_drive, self.scenario.dynamics.drive_torque_limit_nm)
-        tau_steer, bad_s = gate_torques(tau_steer, self.scenario.dynamics.steer_torque_limit_nm)
-        if bad_d or bad_s:
+        tau, bad = gate_torques(self._control(s), self._torque_limits)
+        if bad:
             self._fail("controller_error: non-finite torque command")
-        self.sim.actuate(tau_drive, tau_steer)
-        self._record(s, tau_drive, tau_steer)
+        self.sim.actuate(tau)
+        self._record(s, tau)
         self.sim.advance()
         self._note_warnings()
         self._snapshot = self._make_snapshot()
 
-    def _control(self, s: RoverSense) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Mission logic and the drive controller; returns drive and steering torques [N·m]."""
+    def _control(self, s: RoverSense) -> NDArray[np.float64]:
+        """Mission logic and the drive controller; returns the motor torques [N·m]."""
         if self._mode is Mode.DRIVING:
             out = self.drive.step(
                 s.t - self._t0, (s.x, s.y, s.yaw), s.v, s.steer, s.steer_rate, s.omega, self._v_set
@@ -190,7 +189,7 @@ class Twin:
                 self._mode = Mode.DONE
             elif s.t - self._t0 > self.mission_timeout_s():
                 self._fail("timeout: the rover did not reach the end of the path in time")
-            return out.tau_drive, out.tau_steer
+            return out.tau
         return self.drive.hold(s.steer, s.steer_rate, s.omega)
 
     # -- commands --------------------------------------------------------------------------
@@ -273,14 +272,11 @@ class Twin:
         self._span_steer_cmd = self.layout.span("steer_LF_cmd", 4)
         self._span_omega = self.layout.span("omega_LF", 6)
         self._span_omega_cmd = self.layout.span("omega_LF_cmd", 6)
-        self._span_tau_drive = self.layout.span("tau_drive_LF", 6)
-        self._span_tau_steer = self.layout.span("tau_steer_LF", 4)
+        self._span_tau = self.layout.span("tau_drive_LF", 10)
         self._span_susp = self.layout.span("rocker_L", 5)
         self._span_contact = self.layout.span("contact_LF", 6)
 
-    def _record(
-        self, s: RoverSense, tau_drive: NDArray[np.float64], tau_steer: NDArray[np.float64]
-    ) -> None:
+    def _record(self, s: RoverSense, tau: NDArray[np.float64]) -> None:
         f = self._frame
         f[self._scalar_cols] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
         f[self._i_phase] = _PHASE_OF_MODE[self._mode]
@@ -301,8 +297,7 @@ class Twin:
         f[self._span_steer_cmd] = self.drive.steer_cmd
         f[self._span_omega] = s.omega
         f[self._span_omega_cmd] = self.drive.omega_cmd
-        f[self._span_tau_drive] = tau_drive
-        f[self._span_tau_steer] = tau_steer
+        f[self._span_tau] = tau
         f[self._span_susp] = s.suspension
         f[self._span_contact] = s.contact
         self.log.append(f)

@@ -71,8 +71,8 @@ class DriveOutput(NamedTuple):
     """Commanded 1/R [1/m] (0 when straight)."""
     steer_cmd: NDArray[np.float64]
     omega_cmd: NDArray[np.float64]
-    tau_drive: NDArray[np.float64]
-    tau_steer: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    """Joint torques [N·m]: the six drive motors (wheel order), then the four steering motors."""
     pursuit: PursuitOutput
     arrived: bool
     """The profile has brought the rover to the end of the path and it has stopped."""
@@ -152,8 +152,7 @@ class DriveController:
             curvature,
             self._steer_cmd.copy(),
             self._omega_cmd.copy(),
-            tau[:N_WHEELS].copy(),
-            tau[N_WHEELS:].copy(),
+            tau,
             pp,
             arrived,
         )
@@ -163,11 +162,13 @@ class DriveController:
         steer: NDArray[np.float64],
         steer_rate: NDArray[np.float64],
         omega: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Brake: wheel speeds to 0 and steering held at the last command; returns torques."""
+    ) -> NDArray[np.float64]:
+        """Brake: wheel speeds to 0 and steering held at the last command; returns torques.
+
+        The torques are in ``DriveOutput.tau`` order: drive motors, then steering motors.
+        """
         self._omega_cmd[:] = 0.0
-        tau = self._torques(steer, steer_rate, omega)
-        return tau[:N_WHEELS].copy(), tau[N_WHEELS:].copy()
+        return self._torques(steer, steer_rate, omega)
 
     @property
     def steer_cmd(self) -> NDArray[np.float64]:

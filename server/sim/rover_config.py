@@ -42,6 +42,7 @@ class RoverGeometry:
     bogie_mass_kg: float = 12.0
     bracket_mass_kg: float = 4.0
     wheel_mass_kg: float = 12.0
+    differential_mass_kg: float = 2.0
 
     @property
     def L(self) -> float:
@@ -72,7 +73,8 @@ class RoverGeometry:
     def total_mass_kg(self) -> float:
         """Mass of the whole rover without the arm [kg]."""
         per_side = self.rocker_mass_kg + self.bogie_mass_kg + 2 * self.bracket_mass_kg
-        return self.chassis_mass_kg + 2 * per_side + 6 * self.wheel_mass_kg
+        wheels = 6 * self.wheel_mass_kg
+        return self.chassis_mass_kg + self.differential_mass_kg + 2 * per_side + wheels
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,8 @@ class RoverIds:
     """rocker_L, rocker_R, bogie_L, bogie_R, differential."""
     drive_act: NDArray[np.intp]
     steer_act: NDArray[np.intp]
+    motor_act: NDArray[np.intp]
+    """Drive then steering actuators: the order of every torque vector."""
     geom_wheel: NDArray[np.intp]
     """For every geom id, the index of the wheel it belongs to (wheel order), or −1."""
     terrain_geom: int
@@ -56,6 +58,8 @@ class RoverIds:
         grousers = _index(
             [i for i in range(m.ngeom) if (m.geom(i).name or "").startswith("grouser_")]
         )
+        drive_act = _index([m.actuator(names.motor(names.drive(w))).id for w in names.WHEELS])
+        steer_act = _index([m.actuator(names.motor(names.steer(c))).id for c in names.CORNERS])
         suspension = [names.rocker("L"), names.rocker("R"), names.bogie("L"), names.bogie("R")]
         return cls(
             free_qpos=_joint_qpos(m, names.FREE_JOINT),
@@ -66,8 +70,9 @@ class RoverIds:
             drive_qpos=_index([_joint_qpos(m, names.drive(w)) for w in names.WHEELS]),
             drive_dof=_index([_joint_dof(m, names.drive(w)) for w in names.WHEELS]),
             suspension_qpos=_index([_joint_qpos(m, j) for j in [*suspension, names.DIFFERENTIAL]]),
-            drive_act=_index([m.actuator(names.motor(names.drive(w))).id for w in names.WHEELS]),
-            steer_act=_index([m.actuator(names.motor(names.steer(c))).id for c in names.CORNERS]),
+            drive_act=drive_act,
+            steer_act=steer_act,
+            motor_act=np.concatenate([drive_act, steer_act]),
             geom_wheel=geom_wheel,
             terrain_geom=int(m.geom(names.TERRAIN).id),
             grouser_geoms=grousers,

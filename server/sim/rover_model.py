@@ -29,7 +29,8 @@ from server.sim.rover_config import RoverDynamics, RoverGeometry
 COLLIDE_TERRAIN_TYPE = 2
 """contype of rover geoms that touch the terrain (the terrain has conaffinity 2)."""
 VISUAL_GROUP = 1
-COLLISION_GROUP = 3
+COLLISION_GROUP = 2
+"""Grousers are both the contact and the visible tread, so they render with the wheels."""
 
 _BODY_RGBA = (0.86, 0.84, 0.80, 1.0)
 _DECK_RGBA = (0.55, 0.57, 0.60, 1.0)
@@ -358,7 +359,8 @@ def _add_differential(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
     bar = chassis.add_body()
     bar.name = names.DIFFERENTIAL
     bar.pos = [-0.15 * lx, 0.0, lz - 0.08 + 0.06]
-    _set_inertia(bar, 2.0, [0.2, 0.01, 0.2])
+    m = geo.differential_mass_kg
+    _set_inertia(bar, m, _box_inertia(m, (0.06, 2.0 * geo.rocker_offset_y_m, 0.06)))
     _hinge(bar, names.DIFFERENTIAL, (0.0, 0.0, 1.0), damping=1.0)
     half = geo.rocker_offset_y_m
     _strut(bar, (0.0, -half, 0.0), (0.0, half, 0.0), 0.03)

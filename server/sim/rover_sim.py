@@ -100,10 +100,36 @@ def build_world_spec(
     geom.contype = 1
     geom.conaffinity = TERRAIN_CONAFFINITY
     geom.friction = [dyn.friction, 0.005, 0.0001]
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 720
+    geom.rgba = list(MARS_SOIL_RGBA)
+    _add_sky_and_sun(spec)
     add_rover(spec, geo, dyn, pos=(grid.x0 + 1.0, grid.y0 + 1.0, grid.z_max + 2.0))
     return spec
+
+
+MARS_SOIL_RGBA = (0.72, 0.42, 0.26, 1.0)
+"""Martian regolith, a dusty orange-brown."""
+
+
+def _add_sky_and_sun(spec: mujoco.MjSpec) -> None:
+    """A butterscotch Martian sky and a low sun, for rendered views (no effect on physics)."""
+    sky = spec.add_texture()
+    sky.name = "mars_sky"
+    sky.type = mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1 = [0.85, 0.68, 0.50]
+    sky.rgb2 = [0.35, 0.22, 0.15]
+    sky.width = 256
+    sky.height = 256
+    sun = spec.worldbody.add_light()
+    sun.name = "sun"
+    sun.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    sun.dir = [0.4, 0.3, -0.85]
+    sun.diffuse = [0.9, 0.85, 0.8]
+    sun.castshadow = True
+    spec.visual.headlight.ambient = [0.35, 0.32, 0.30]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
 
 
 class RoverSim:
@@ -216,10 +242,19 @@ class RoverSim:
             flags[wheel[wheel >= 0]] = True
         return flags
 
-    def actuate(self, drive_torque: NDArray[np.float64], steer_torque: NDArray[np.float64]) -> None:
-        """Write motor torques [N·m] (wheel order, corner order) for the next physics steps."""
-        self.data.ctrl[self.ids.drive_act] = drive_torque
-        self.data.ctrl[self.ids.steer_act] = steer_torque
+    def actuate(self, torque: NDArray[np.float64]) -> None:
+        """Write motor torques [N·m] for the next physics steps: drive (wheel order), steering."""
+        self.data.ctrl[self.ids.motor_act] = torque
+
+    @property
+    def torque_limits(self) -> NDArray[np.float64]:
+        """Rating of each motor [N·m], in ``actuate`` order."""
+        dyn = self.dynamics
+        limits: NDArray[np.float64] = np.r_[
+            np.full(len(names.WHEELS), dyn.drive_torque_limit_nm),
+            np.full(len(names.CORNERS), dyn.steer_torque_limit_nm),
+        ]
+        return limits
 
     def advance(self) -> None:
         """Step the physics through one control period."""

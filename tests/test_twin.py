@@ -1,0 +1,105 @@
+"""The twin's threading contract: commands in order at the next step, immutable snapshots."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from server import commands as cmd
+from server.mission_modes import Mode
+from server.scenario import Scenario
+from server.twin import Twin
+from tests.conftest import plane_grid
+
+PATH = np.array([[0.0, 0.0], [10.0, 0.0]])
+
+
+@pytest.fixture
+def twin(path1_scenario: Scenario) -> Twin:
+    return Twin(path1_scenario, PATH, plane_grid())
+
+
+def mode(twin: Twin) -> Mode:
+    """The twin's mode, read through a call so each assertion reads it afresh."""
+    return twin.mode
+
+
+def steps(twin: Twin, n: int) -> None:
+    for _ in range(n):
+        twin.step()
+
+
+def test_idle_until_started(twin: Twin) -> None:
+    steps(twin, 100)
+    assert mode(twin) is Mode.IDLE
+    assert abs(twin.snapshot["x"]) < 0.05
+
+
+def test_commands_apply_at_the_next_step(twin: Twin) -> None:
+    twin.submit(cmd.StartMission())
+    assert mode(twin) is Mode.IDLE
+    twin.step()
+    assert mode(twin) is Mode.DRIVING
+
+
+def test_pause_holds_and_resume_continues(twin: Twin) -> None:
+    twin.submit(cmd.StartMission())
+    steps(twin, 250)  # 5 s: moving
+    assert twin.snapshot["v"] > 0.2
+    twin.submit(cmd.PauseMission())
+    steps(twin, 150)
+    assert mode(twin) is Mode.PAUSED
+    assert abs(twin.snapshot["v"]) < 0.02
+    x_paused = twin.snapshot["x"]
+    steps(twin, 50)
+    assert twin.snapshot["x"] == pytest.approx(x_paused, abs=0.01)
+    twin.submit(cmd.ResumeMission())
+    steps(twin, 200)
+    assert mode(twin) is Mode.DRIVING
+    assert twin.snapshot["x"] > x_paused + 0.3
+
+
+def test_set_speed_and_path_version(twin: Twin) -> None:
+    v0 = twin.snapshot.path_version
+    twin.submit(cmd.SetSpeed(0.15))
+    twin.submit(cmd.SetPath(np.array([[0.0, 0.0], [5.0, 1.0]])))
+    twin.submit(cmd.StartMission())
+    steps(twin, 400)
+    snap = twin.snapshot
+    assert snap.path_version == v0 + 1
+    assert snap.speed_set_mps == 0.15
+    assert snap["v"] == pytest.approx(0.15, abs=0.03)
+    np.testing.assert_array_equal(snap.path[-1], [5.0, 1.0])
+
+
+def test_stop_goes_idle_and_reset_returns_to_start(twin: Twin) -> None:
+    twin.submit(cmd.StartMission())
+    steps(twin, 250)
+    twin.submit(cmd.StopMission())
+    steps(twin, 100)
+    assert mode(twin) is Mode.IDLE
+    assert abs(twin.snapshot["v"]) < 0.02
+    twin.submit(cmd.ResetMission())
+    twin.step()
+    assert abs(twin.snapshot["x"]) < 0.05
+    assert twin.snapshot.t < 0.1
+
+
+def test_snapshot_is_immutable(twin: Twin) -> None:
+    twin.step()
+    snap = twin.snapshot
+    with pytest.raises(ValueError):
+        snap.frame[0] = 1.0
+    with pytest.raises(ValueError):
+        snap.path[0, 0] = 1.0
+    before = snap["t"]
+    steps(twin, 5)
+    assert snap["t"] == before
+    assert twin.snapshot.seq > snap.seq
+
+
+def test_one_row_per_control_step(twin: Twin) -> None:
+    steps(twin, 30)
+    t = twin.log.columns()["t"]
+    assert len(t) == 30
+    np.testing.assert_allclose(np.diff(t), twin.dt, atol=1e-9)
