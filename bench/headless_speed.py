@@ -31,22 +31,28 @@ def replay_physics(scenario_name: str, torques: np.ndarray) -> float:
     return time.perf_counter() - t0
 
 
-def measure(scenario_name: str) -> dict[str, float]:
-    """Full-loop and physics-only figures of one headless mission."""
-    twin = Twin(load_scenario(scenario_name))
-    result = run_headless(twin)
-    cols = twin.log.columns()
-    names = [f"tau_drive_{w}" for w in ("LF", "LM", "LB", "RF", "RM", "RB")]
-    names += [f"tau_steer_{c}" for c in ("LF", "RF", "LB", "RB")]
-    torques = np.column_stack([cols[n] for n in names])
-    bare = replay_physics(scenario_name, torques)
+def measure(scenario_name: str, repeats: int) -> dict[str, float]:
+    """Full-loop and physics-only figures of one headless mission (best of ``repeats``).
+
+    The two are run alternately so that a busy moment on the machine hits both alike.
+    """
+    full, bare = [], []
+    sim_s = 0.0
+    for _ in range(repeats):
+        twin = Twin(load_scenario(scenario_name))
+        result = run_headless(twin)
+        sim_s = result.sim_time_s
+        full.append(result.wall_time_s)
+        cols = twin.log.columns()
+        names = [f"tau_drive_{w}" for w in ("LF", "LM", "LB", "RF", "RM", "RB")]
+        names += [f"tau_steer_{c}" for c in ("LF", "RF", "LB", "RB")]
+        bare.append(replay_physics(scenario_name, np.column_stack([cols[n] for n in names])))
     return {
-        "sim_s": result.sim_time_s,
-        "wall_s": result.wall_time_s,
-        "rtf": result.real_time_factor,
-        "bare_wall_s": bare,
-        "overhead": result.wall_time_s / bare - 1.0,
-        "mode": float(result.mode.value == "done"),
+        "sim_s": sim_s,
+        "wall_s": min(full),
+        "rtf": sim_s / min(full),
+        "bare_wall_s": min(bare),
+        "ratio": min(full) / min(bare),
     }
 
 
@@ -54,16 +60,17 @@ def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenarios", nargs="*", default=["path1", "path2"])
+    parser.add_argument("--repeats", type=int, default=3, help="runs per figure (best kept)")
     args = parser.parse_args()
     print(
         f"{'scenario':<10}{'sim [s]':>9}{'wall [s]':>10}{'RTF':>8}{'physics-only [s]':>18}"
         f"{'loop / physics':>16}"
     )
     for name in args.scenarios:
-        m = measure(name)
+        m = measure(name, args.repeats)
         print(
             f"{name:<10}{m['sim_s']:>9.1f}{m['wall_s']:>10.2f}{m['rtf']:>8.1f}"
-            f"{m['bare_wall_s']:>18.2f}{1 + m['overhead']:>16.3f}"
+            f"{m['bare_wall_s']:>18.2f}{m['ratio']:>16.3f}"
         )
     print("targets: RTF >= 20 (path 1); loop / physics <= 1.15")
 

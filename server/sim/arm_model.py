@@ -1,0 +1,422 @@
+"""The sample arm's MuJoCo model: the one source of the arm's MJCF.
+
+Six torque-driven hinges, base to tip (the seed's order), in the arm-base frame (x forward,
+y left, z up, origin at the foot of joint 1 on the chassis front)::
+
+    mount (no joint)
+    └── link1  q1 shoulder left-right, axis z at the origin
+        └── link2  q2 shoulder up-down, axis y, at the shoulder offset
+            └── link3  q3 elbow, axis y, upper arm along x
+                └── link4  q4 wrist up-down, axis y, forearm along x
+                    └── link5  q5 wrist left-right, axis z
+                        └── link6  q6 end-effector up-down, axis y; tool → ee_site
+
+With every q = 0 the arm points straight forward, horizontally. Positive q2, q3, q4, q6 turn
+about +y, which tips the link's +x axis down; positive q1, q5 turn about +z (to the left).
+The tool points along link6's +x; ``ee_site`` is the grasp centre between the fingers.
+
+One builder makes the arm with bare names (``q1``, ``link1``, ``mount``, ``ee_site``); both the
+arm-only model (:func:`build_arm_spec`, the MJCF Pinocchio loads) and the rover
+(:func:`attach_arm`) get it through MjSpec attach with the same prefix, so ``arm_q1`` …
+name the same things in both. Every arm geom is visual (massless, contype/conaffinity 0,
+group 1): the arm never collides; each body carries an explicit inertia.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+
+from server.sim.rover_config import MARS_GRAVITY_MPS2
+
+ARM_PREFIX = "arm_"
+"""Prefix of every arm element's name in the arm-only model and in the rover."""
+
+JOINT_KEYS = ("q1", "q2", "q3", "q4", "q5", "q6")
+"""The seed's joint names, base to tip."""
+
+VISUAL_GROUP = 1
+
+_DEG = math.pi / 180.0
+_GEOM = mujoco.mjtGeom
+_Y_AXIS_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
+"""Turns a cylinder's z axis onto the body's y axis (hinge housings)."""
+_X_AXIS_QUAT = (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0)
+"""Turns a cylinder's z axis onto the body's x axis."""
+
+_LINK_RGBA = (0.62, 0.64, 0.66, 1.0)
+_JOINT_RGBA = (0.80, 0.45, 0.15, 1.0)
+_DARK_RGBA = (0.30, 0.31, 0.33, 1.0)
+_FINGER_RGBA = (0.20, 0.20, 0.22, 1.0)
+
+
+@dataclass(frozen=True)
+class ArmNames:
+    """Every MJCF name of one arm instance (bodies and joints are named differently)."""
+
+    prefix: str
+    joints: tuple[str, ...]
+    bodies: tuple[str, ...]
+    motors: tuple[str, ...]
+    sensors: tuple[str, ...]
+    mount: str
+    ee_site: str
+
+    @classmethod
+    def for_prefix(cls, prefix: str = ARM_PREFIX) -> ArmNames:
+        """The names of the arm built or attached with ``prefix``."""
+        return cls(
+            prefix=prefix,
+            joints=tuple(prefix + k for k in JOINT_KEYS),
+            bodies=tuple(f"{prefix}link{i}" for i in range(1, 7)),
+            motors=tuple(f"{prefix}{k}_motor" for k in JOINT_KEYS),
+            sensors=tuple(f"{prefix}{k}_pos" for k in JOINT_KEYS),
+            mount=prefix + "mount",
+            ee_site=prefix + "ee_site",
+        )
+
+
+ARM_NAMES = ArmNames.for_prefix(ARM_PREFIX)
+"""The names of the arm as the rover and the IK use it (``arm_q1`` …)."""
+
+_BARE = ArmNames.for_prefix("")
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """Kinematics, masses and drives of the 6-DOF arm [m, kg, rad, N·m].
+
+    From the seed: six revolute, torque-driven joints in the order shoulder left-right,
+    shoulder up-down, elbow, wrist up-down, wrist left-right, end-effector up-down; upper
+    arm 0.833 m and forearm 0.833 m; "small shoulder offsets (0.03–0.15 m)"; joint encoders
+    as outputs. Our own choices: the shoulder 0.15 m forward and 0.10 m above joint 1's foot,
+    0.05 m wrist offsets and a 0.10 m tool (reach from the shoulder 1.866 m), a light arm
+    (25 kg, Mars gravity), armature standing for the geared motors' rotor inertia (it keeps
+    the 50 Hz torque loops stable), and limits wide enough to fold the arm back over the deck.
+
+    Per-joint tuples are in joint order q1 … q6.
+    """
+
+    shoulder_offset_m: tuple[float, float, float] = (0.15, 0.0, 0.10)
+    """q2's axis point in link1's frame (forward, left, up) [m]."""
+    upper_arm_m: float = 0.833
+    """Shoulder (q2) to elbow (q3) along link2's x [m]."""
+    forearm_m: float = 0.833
+    """Elbow (q3) to wrist (q4) along link3's x [m]."""
+    wrist_offset_m: float = 0.05
+    """q4 to q5 along link4's x [m]."""
+    wrist2_offset_m: float = 0.05
+    """q5 to q6 along link5's x [m]."""
+    tool_length_m: float = 0.10
+    """q6 to the grasp centre ``ee_site`` along link6's x [m]."""
+
+    lower_rad: tuple[float, ...] = (
+        -170.0 * _DEG,
+        -190.0 * _DEG,
+        -170.0 * _DEG,
+        -180.0 * _DEG,
+        -180.0 * _DEG,
+        -135.0 * _DEG,
+    )
+    """Lower joint limits [rad]."""
+    upper_rad: tuple[float, ...] = (
+        170.0 * _DEG,
+        100.0 * _DEG,
+        170.0 * _DEG,
+        180.0 * _DEG,
+        180.0 * _DEG,
+        135.0 * _DEG,
+    )
+    """Upper joint limits [rad]. q2 goes past −180° so the arm can fold back over the deck."""
+
+    mount_mass_kg: float = 1.0
+    link_masses_kg: tuple[float, ...] = (4.0, 8.0, 6.0, 2.5, 1.5, 2.0)
+    """Masses of link1 … link6 [kg]; link6 includes the gripper. Total with the mount 25 kg."""
+    upper_arm_radius_m: float = 0.045
+    forearm_radius_m: float = 0.04
+
+    armature_kgm2: tuple[float, ...] = (0.5, 0.5, 0.5, 0.5, 0.5, 0.5)
+    """Reflected rotor inertia of each geared joint motor [kg·m²]."""
+    damping_nms: tuple[float, ...] = (5.0, 5.0, 5.0, 2.0, 2.0, 2.0)
+    """Viscous joint damping [N·m·s/rad]."""
+    torque_limit_nm: tuple[float, ...] = (300.0, 300.0, 300.0, 100.0, 100.0, 100.0)
+    """Motor torque limits ±[N·m] (the actuators' ctrlrange)."""
+
+    def __post_init__(self) -> None:
+        for field in (
+            "lower_rad",
+            "upper_rad",
+            "link_masses_kg",
+            "armature_kgm2",
+            "damping_nms",
+            "torque_limit_nm",
+        ):
+            if len(getattr(self, field)) != len(JOINT_KEYS):
+                raise ValueError(f"ArmGeometry.{field} needs {len(JOINT_KEYS)} values")
+        for k, lo, hi in zip(JOINT_KEYS, self.lower_rad, self.upper_rad, strict=True):
+            if not lo < hi:
+                raise ValueError(f"ArmGeometry: joint {k} has lower limit {lo} >= upper {hi}")
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Mass of the whole arm, mount included [kg]."""
+        return self.mount_mass_kg + sum(self.link_masses_kg)
+
+    @property
+    def reach_from_shoulder_m(self) -> float:
+        """Largest distance from the shoulder (q2 axis point) to ``ee_site`` [m]."""
+        return (
+            self.upper_arm_m
+            + self.forearm_m
+            + self.wrist_offset_m
+            + self.wrist2_offset_m
+            + self.tool_length_m
+        )
+
+
+def _set_inertia(
+    body: mujoco.MjsBody, mass: float, diag: Sequence[float], com: Sequence[float]
+) -> None:
+    """Explicit mass [kg] and diagonal inertia [kg·m²] about the centre of mass ``com`` [m].
+
+    ``ipos`` must be set: MjSpec leaves it NaN by default and ``to_xml`` then drops the
+    whole ``<inertial>`` element, so the MJCF text would lose the mass.
+    """
+    body.explicitinertial = True
+    body.mass = mass
+    body.inertia = [max(float(v), 1e-6) for v in diag]
+    body.ipos = [float(v) for v in com]
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+
+
+def _rod_inertia(mass: float, length: float, radius: float) -> tuple[float, float, float]:
+    """Inertia of a solid rod along x about its centre [kg·m²]."""
+    axial = 0.5 * mass * radius * radius
+    across = mass * (3.0 * radius * radius + length * length) / 12.0
+    return (axial, across, across)
+
+
+def _visual(
+    body: mujoco.MjsBody,
+    kind: mujoco.mjtGeom,
+    rgba: tuple[float, float, float, float],
+    *,
+    size: tuple[float, ...] = (0.0, 0.0, 0.0),
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    fromto: tuple[float, ...] | None = None,
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+) -> None:
+    """A massless, non-colliding visual geom."""
+    g = body.add_geom()
+    g.type = kind
+    g.size = list(size) + [0.0] * (3 - len(size))
+    g.pos = list(pos)
+    g.quat = list(quat)
+    if fromto is not None:
+        g.fromto = list(fromto)
+    g.rgba = list(rgba)
+    g.contype = 0
+    g.conaffinity = 0
+    g.group = VISUAL_GROUP
+    g.mass = 0.0
+
+
+def _tube(
+    body: mujoco.MjsBody,
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+    r: float,
+    rgba: tuple[float, float, float, float] = _LINK_RGBA,
+) -> None:
+    """A capsule from ``a`` to ``b`` [m] in ``body``'s frame (visual)."""
+    _visual(body, _GEOM.mjGEOM_CAPSULE, rgba, size=(r,), fromto=(*a, *b))
+
+
+def _housing(
+    body: mujoco.MjsBody,
+    r: float,
+    half: float,
+    *,
+    axis: str,
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> None:
+    """A motor housing: a cylinder of radius ``r`` on a hinge axis ("y" or "z") (visual)."""
+    quat = _Y_AXIS_QUAT if axis == "y" else (1.0, 0.0, 0.0, 0.0)
+    _visual(body, _GEOM.mjGEOM_CYLINDER, _JOINT_RGBA, size=(r, half), pos=pos, quat=quat)
+
+
+def _add_link(
+    parent: mujoco.MjsBody,
+    index: int,
+    pos: tuple[float, float, float],
+    axis: tuple[float, float, float],
+    geo: ArmGeometry,
+) -> mujoco.MjsBody:
+    """Body ``link<index+1>`` at ``pos`` in ``parent`` with its hinge ``q<index+1>``."""
+    body = parent.add_body()
+    body.name = _BARE.bodies[index]
+    body.pos = list(pos)
+    j = body.add_joint()
+    j.name = _BARE.joints[index]
+    j.type = mujoco.mjtJoint.mjJNT_HINGE
+    j.axis = list(axis)
+    j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+    j.range = [geo.lower_rad[index], geo.upper_rad[index]]
+    j.damping = [geo.damping_nms[index], 0.0, 0.0]
+    j.armature = geo.armature_kgm2[index]
+    return body
+
+
+def _add_gripper(link6: mujoco.MjsBody, geo: ArmGeometry) -> None:
+    """Palm and two fingers around the grasp centre (visual only)."""
+    t = geo.tool_length_m
+    _visual(
+        link6,
+        _GEOM.mjGEOM_CYLINDER,
+        _DARK_RGBA,
+        size=(0.035, 0.25 * t),
+        pos=(0.25 * t, 0.0, 0.0),
+        quat=_X_AXIS_QUAT,
+    )
+    _visual(link6, _GEOM.mjGEOM_BOX, _DARK_RGBA, size=(0.012, 0.045, 0.025), pos=(0.5 * t, 0, 0))
+    finger_len = 0.5 * t + 0.025
+    for side in (-1.0, 1.0):
+        _visual(
+            link6,
+            _GEOM.mjGEOM_BOX,
+            _FINGER_RGBA,
+            size=(0.5 * finger_len, 0.006, 0.015),
+            pos=(0.5 * t + 0.012 + 0.5 * finger_len, side * 0.029, 0.0),
+        )
+
+
+def _build_bare_arm(geo: ArmGeometry) -> mujoco.MjSpec:
+    """The arm with unprefixed names, in radians; attach it with a non-empty prefix."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.modelname = "arm"
+    spec.option.gravity = [0.0, 0.0, -MARS_GRAVITY_MPS2]
+
+    mount = spec.worldbody.add_body()
+    mount.name = _BARE.mount
+    _set_inertia(mount, geo.mount_mass_kg, (0.004, 0.004, 0.005), (0.0, 0.0, -0.02))
+    _visual(mount, _GEOM.mjGEOM_CYLINDER, _DARK_RGBA, size=(0.10, 0.02), pos=(0.0, 0.0, -0.02))
+
+    sx, sy, sz = geo.shoulder_offset_m
+    m = geo.link_masses_kg
+    link1 = _add_link(mount, 0, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), geo)
+    _set_inertia(link1, m[0], (0.02, 0.03, 0.03), (0.5 * sx, 0.5 * sy, 0.5 * sz))
+    _housing(link1, 0.08, 0.5 * sz, axis="z", pos=(0.0, 0.0, 0.5 * sz))
+    _tube(link1, (0.0, 0.0, sz), (sx, sy, sz), 0.055, _DARK_RGBA)
+
+    link2 = _add_link(link1, 1, (sx, sy, sz), (0.0, 1.0, 0.0), geo)
+    la, ra = geo.upper_arm_m, geo.upper_arm_radius_m
+    _set_inertia(link2, m[1], _rod_inertia(m[1], la, ra), (0.5 * la, 0.0, 0.0))
+    _housing(link2, 0.07, 0.075, axis="y")
+    _tube(link2, (0.07, 0.0, 0.0), (la - 0.06, 0.0, 0.0), ra)
+
+    link3 = _add_link(link2, 2, (la, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
+    lf, rf = geo.forearm_m, geo.forearm_radius_m
+    _set_inertia(link3, m[2], _rod_inertia(m[2], lf, rf), (0.5 * lf, 0.0, 0.0))
+    _housing(link3, 0.06, 0.065, axis="y")
+    _tube(link3, (0.06, 0.0, 0.0), (lf - 0.05, 0.0, 0.0), rf)
+
+    link4 = _add_link(link3, 3, (lf, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
+    w1 = geo.wrist_offset_m
+    _set_inertia(link4, m[3], (0.003, 0.004, 0.004), (0.5 * w1, 0.0, 0.0))
+    _housing(link4, 0.05, 0.055, axis="y")
+    _tube(link4, (0.0, 0.0, 0.0), (w1, 0.0, 0.0), 0.035, _DARK_RGBA)
+
+    link5 = _add_link(link4, 4, (w1, 0.0, 0.0), (0.0, 0.0, 1.0), geo)
+    w2 = geo.wrist2_offset_m
+    _set_inertia(link5, m[4], (0.002, 0.002, 0.002), (0.5 * w2, 0.0, 0.0))
+    _housing(link5, 0.04, 0.045, axis="z")
+
+    link6 = _add_link(link5, 5, (w2, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
+    t = geo.tool_length_m
+    _set_inertia(link6, m[5], (0.003, 0.004, 0.004), (0.5 * t, 0.0, 0.0))
+    _housing(link6, 0.04, 0.045, axis="y")
+    _add_gripper(link6, geo)
+    site = link6.add_site()
+    site.name = _BARE.ee_site
+    site.pos = [t, 0.0, 0.0]
+    site.size = [0.01, 0.0, 0.0]
+    site.group = VISUAL_GROUP + 1
+
+    for i in range(len(JOINT_KEYS)):
+        act = spec.add_actuator()
+        act.name = _BARE.motors[i]
+        act.target = _BARE.joints[i]
+        act.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        act.set_to_motor()
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.ctrlrange = [-geo.torque_limit_nm[i], geo.torque_limit_nm[i]]
+        sensor = spec.add_sensor()
+        sensor.name = _BARE.sensors[i]
+        sensor.type = mujoco.mjtSensor.mjSENS_JOINTPOS
+        sensor.objtype = mujoco.mjtObj.mjOBJ_JOINT
+        sensor.objname = _BARE.joints[i]
+    return spec
+
+
+def _check_prefix(prefix: str) -> None:
+    if not prefix:
+        raise ValueError(
+            "the arm needs a non-empty prefix: MuJoCo warns at compile time about specs "
+            "attached with an empty prefix"
+        )
+
+
+def build_arm_spec(geo: ArmGeometry, prefix: str = ARM_PREFIX) -> mujoco.MjSpec:
+    """The arm alone: world → ``<prefix>mount`` (identity, no joint) → links, in radians.
+
+    Has one torque motor (``<prefix>q1_motor`` …, ctrlrange ± torque limit) and one
+    ``jointpos`` sensor (``<prefix>q1_pos`` …) per joint, and the site ``<prefix>ee_site``.
+    The arm base frame is the world frame of this model. Built exactly as
+    :func:`attach_arm` puts the arm into the rover, so the names agree.
+    """
+    _check_prefix(prefix)
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.modelname = "arm"
+    spec.option.gravity = [0.0, 0.0, -MARS_GRAVITY_MPS2]
+    frame = spec.worldbody.add_frame()
+    frame.attach_body(_build_bare_arm(geo).body(_BARE.mount), prefix, "")
+    return spec
+
+
+def arm_mjcf_xml(geo: ArmGeometry, prefix: str = ARM_PREFIX) -> str:
+    """The arm-only model as MJCF text (radians): what Pinocchio loads."""
+    xml: str = build_arm_spec(geo, prefix).to_xml()
+    return xml
+
+
+def attach_arm(
+    spec: mujoco.MjSpec,
+    parent_body: mujoco.MjsBody,
+    pos: Sequence[float],
+    quat: Sequence[float],
+    geo: ArmGeometry,
+    prefix: str = ARM_PREFIX,
+) -> mujoco.MjsBody:
+    """Attach the arm under ``parent_body`` of ``spec``, its base at ``pos`` [m], ``quat`` (w-x-y-z).
+
+    The pose is the arm-base frame in ``parent_body``'s frame. The arm's joints, bodies,
+    site, actuators and sensors come along with the names of :func:`build_arm_spec`
+    (``<prefix>q1``, ``<prefix>q1_motor``, ``<prefix>q1_pos`` …); the arm's joint ranges
+    stay in radians whatever ``spec.compiler.degree`` says. ``spec`` must be the spec that
+    owns ``parent_body``. Returns the attached ``<prefix>mount`` body.
+    """
+    _check_prefix(prefix)
+    if len(pos) != 3 or len(quat) != 4:
+        raise ValueError("attach_arm: pos needs 3 values and quat 4 (w-x-y-z)")
+    if parent_body.name and spec.body(parent_body.name) is None:
+        raise ValueError(f"attach_arm: body {parent_body.name!r} is not in the given spec")
+    frame = parent_body.add_frame()
+    frame.pos = [float(v) for v in pos]
+    frame.quat = [float(v) for v in quat]
+    mount: mujoco.MjsBody = frame.attach_body(_build_bare_arm(geo).body(_BARE.mount), prefix, "")
+    return mount
