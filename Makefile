@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SCENARIO ?= path1
 
-.PHONY: venv run test lint bench terrain clean
+.PHONY: venv system-deps run test lint bench terrain clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit("Python >= 3.11 is needed" if sys.version_info < (3, 11) else 0)'
@@ -16,7 +16,14 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-run: $(STAMP)
+# OSMesa lets MuJoCo render the mission video without a display (Debian: libosmesa6).
+system-deps:
+	@if ldconfig -p 2>/dev/null | grep -q libOSMesa; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; \
+	else echo "note: install OSMesa (Debian: sudo apt-get install libosmesa6) for mission videos"; fi
+
+run: $(STAMP) system-deps
 	$(BIN)/rovertwin run $(SCENARIO) --report reports/$(SCENARIO)
 
 lint: $(STAMP)

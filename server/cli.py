@@ -6,6 +6,11 @@ and exit code 2; a mission that fails exits 1; success exits 0.
 
 from __future__ import annotations
 
+import os
+
+if not os.environ.get("DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "osmesa")  # offscreen video; before mujoco is imported
+
 import argparse
 import math
 import sys
@@ -16,9 +21,10 @@ from typing import NoReturn
 
 from tqdm import tqdm
 
+from server.arm_phase import ArmPlanError
 from server.commands import SetSpeed
-from server.mission_modes import Mode
 from server.path_files import PathError, load_path_file
+from server.report.video import StateRecorder, VideoUnavailableError, render_video
 from server.report.writer import write_report
 from server.runner import HeadlessResult, run_headless
 from server.scenario import ScenarioError, load_scenario
@@ -52,6 +58,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{name}: error: {message} (see {self.prog} --help)\n")
 
 
+def _xy(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        x, y = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return x, y
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="rovertwin", description="A digital twin of a Mars rover (MuJoCo).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -60,7 +77,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--path", help="desired path: CSV, JSON or FILE.mat[:STRUCT]")
     run.add_argument("--speed", type=_speed, help="chassis speed [m/s] (default: the scenario's)")
     run.add_argument("--report", type=Path, help="report folder (default: reports/NAME-TIME)")
+    run.add_argument("--sample", type=_xy, help="sample position X,Y [m] (default: the scenario's)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    run.add_argument("--no-video", action="store_true", help="skip the mission.mp4 animation")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -74,20 +93,39 @@ def _run(args: argparse.Namespace) -> int:
                 f"--speed {args.speed:g} exceeds the scenario's max "
                 f"{scenario.drive.max_speed_mps:g} m/s"
             )
-        twin = Twin(scenario, waypoints)
-    except (ScenarioError, PathError, TerrainError) as err:
+        twin = Twin(scenario, waypoints, sample_xy=args.sample)
+    except (ScenarioError, PathError, TerrainError, ArmPlanError) as err:
         raise InputError(str(err)) from None
     if args.speed is not None:
         twin.submit(SetSpeed(args.speed))
     stamp = time.strftime("%Y%m%d-%H%M%S")
     out_dir: Path = args.report or Path("reports") / f"{scenario.name}-{stamp}"
-    result = _run_with_progress(twin, args.speed, quiet=args.quiet)
+    recorder = None if args.no_video else StateRecorder()
+    result = _run_with_progress(twin, args.speed, quiet=args.quiet, recorder=recorder)
     metrics = write_report(out_dir, twin, result, plots=not args.no_plots)
+    if recorder is not None:
+        _video(twin, recorder, out_dir)
     _summary(metrics, out_dir)
-    return EXIT_OK if result.mode is Mode.DONE and metrics["reached_goal"] else EXIT_MISSION_FAILED
+    return EXIT_OK if metrics["mission_success"] else EXIT_MISSION_FAILED
 
 
-def _run_with_progress(twin: Twin, speed: float | None, *, quiet: bool) -> HeadlessResult:
+def _video(twin: Twin, recorder: StateRecorder, out_dir: Path) -> None:
+    """Render mission.mp4; a machine without offscreen GL gets a warning, not a failure."""
+    try:
+        render_video(
+            twin.sim.model,
+            recorder.states,
+            out_dir / "mission.mp4",
+            twin.sim.ids.chassis_body,
+            float(twin.log.rows[0, twin.layout.index["yaw"]]) if len(twin.log) else 0.0,
+        )
+    except VideoUnavailableError as err:
+        print(f"rovertwin: warning: no video: {err}", file=sys.stderr)
+
+
+def _run_with_progress(
+    twin: Twin, speed: float | None, *, quiet: bool, recorder: StateRecorder | None
+) -> HeadlessResult:
     """Run headless with a progress bar in simulated seconds (estimated from the path)."""
     v = speed if speed is not None else twin.scenario.drive.speed_mps
     estimate = twin.drive.pursuit.length_m / max(v, 0.05) + 5.0
@@ -104,12 +142,20 @@ def _run_with_progress(twin: Twin, speed: float | None, *, quiet: bool) -> Headl
             bar.total = max(bar.total, int(t) + 1)
             bar.update(int(t) - bar.n)
 
-        return run_headless(twin, on_progress=progress)
+        def record(tw: Twin) -> None:
+            assert recorder is not None
+            recorder.maybe_record(tw.sim.time, tw.sim.data.qpos)
+
+        return run_headless(
+            twin, on_progress=progress, on_step=record if recorder is not None else None
+        )
 
 
 def _summary(metrics: dict[str, object], out_dir: Path) -> None:
     keys = (
         "final_mode",
+        "mission_success",
+        "sample_stored",
         "reached_goal",
         "cross_track_rms_m",
         "cross_track_max_m",

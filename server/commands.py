@@ -47,6 +47,18 @@ class ResetMission:
     """Put the rover back at the start of the path, settled, and clear the run."""
 
 
+@dataclass(frozen=True)
+class StartPickup:
+    """Run the arm sequence now, from where the rover stands (it must be stopped)."""
+
+
 Command = (
-    SetPath | SetSpeed | StartMission | PauseMission | ResumeMission | StopMission | ResetMission
+    SetPath
+    | SetSpeed
+    | StartMission
+    | PauseMission
+    | ResumeMission
+    | StopMission
+    | ResetMission
+    | StartPickup
 )

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from server.control.arm_scheduler import ARM_MODES as SCHEDULER_MODES
+
 
 class Mode(StrEnum):
     """What the twin is doing: the state a client sees."""
@@ -16,5 +18,8 @@ class Mode(StrEnum):
     FAILED = "failed"
 
 
-ARM_MODES: tuple[str, ...] = ("off",)
-"""The arm scheduler's modes by numeric code (the arm adds its own)."""
+ARM_MODES: tuple[str, ...] = SCHEDULER_MODES
+"""The arm scheduler's modes by numeric code (0 = off, 13 = done, 14 = failed)."""
+
+GRASP_STATES: tuple[str, ...] = ("free", "gripped", "stored")
+"""Where the sample is held, by numeric code in the ``grasp`` column."""

@@ -38,10 +38,12 @@ def run_headless(
     max_sim_time_s: float | None = None,
     on_progress: Callable[[float], None] | None = None,
     progress_every_s: float = 1.0,
+    on_step: Callable[[Twin], None] | None = None,
 ) -> HeadlessResult:
     """Start the mission and step until it is done or failed, or ``max_sim_time_s`` passes.
 
-    ``on_progress(t)`` is called about every ``progress_every_s`` of simulated time.
+    ``on_progress(t)`` is called about every ``progress_every_s`` of simulated time;
+    ``on_step(twin)`` after every step (on this thread, so it may read the twin's state).
     """
     limit = max_sim_time_s if max_sim_time_s is not None else twin.mission_timeout_s() + 5.0
     twin.submit(StartMission())
@@ -52,6 +54,8 @@ def run_headless(
     while True:
         twin.step()
         steps += 1
+        if on_step is not None:
+            on_step(twin)
         t = twin.sim.time
         if on_progress is not None and t >= next_report:
             on_progress(t - t_start)

@@ -15,9 +15,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
+from server.arm_phase import ArmPose, ArmSettings
+from server.control.arm_joint_control import ArmGains
+from server.control.arm_scheduler import ArmSchedulerConfig
 from server.control.drive_controller import DriveGains
 from server.control.speed_profile import SpeedProfileConfig
+from server.sim.arm_model import ArmGeometry
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
+from server.sim.sample_model import SampleConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 """The scenarios shipped with the project."""
@@ -79,8 +84,16 @@ class Scenario:
     rover: RoverGeometry
     dynamics: RoverDynamics
     physics: PhysicsConfig
+    arm: ArmSettings = field(default_factory=ArmSettings)
+    arm_geometry: ArmGeometry = field(default_factory=ArmGeometry)
+    sample: SampleConfig = field(default_factory=SampleConfig)
+    sample_xy: tuple[float, float] | None = (72.3, 30.47)
+    """Where the sample rests [m] (the seed's); None: no sample in the world."""
     source: Path | None = None
 
+
+_WAYPOINT_NAMES = ("home", "undock", "approach_storage", "storage", "pre_home")
+"""The arm's fixed task-space waypoints, as named in ``[arm.waypoints]``."""
 
 RANGES: dict[str, tuple[float, float]] = {
     "start.x_m": (-1e5, 1e5),
@@ -135,10 +148,34 @@ RANGES: dict[str, tuple[float, float]] = {
     "physics.timestep_s": (1e-4, 0.02),
     "physics.control_period_s": (1e-4, 0.1),
     "physics.settle_time_s": (0.0, 30.0),
+    "sample.x_m": (-1e5, 1e5),
+    "sample.y_m": (-1e5, 1e5),
+    "arm.above_sample_m": (0.0, 0.5),
+    "arm.grasp_distance_m": (0.001, 0.1),
+    "arm.release_distance_m": (0.001, 0.2),
+    "arm.camera_filter_tau_s": (0.0, 1.0),
+    "arm.camera_noise_m": (0.0, 0.05),
+    "arm.grasp_orientation_weight": (0.0, 1.0),
+    "arm.home_seed_deg": (-360.0, 360.0),
+    "arm.grasp_seed_deg": (-360.0, 360.0),
+    "arm.scheduler.tolerance_deg": (0.01, 10.0),
+    "arm.scheduler.v_max_degps": (1.0, 180.0),
+    "arm.scheduler.a_max_degps2": (1.0, 720.0),
+    "arm.scheduler.min_segment_s": (0.1, 60.0),
+    "arm.scheduler.mode_timeout_s": (1.0, 600.0),
+    "arm.scheduler.grasp_timeout_s": (0.1, 600.0),
+    "arm.gains.kp": (0.0, 1e5),
+    "arm.gains.ki": (0.0, 1e5),
+    "arm.gains.kd": (0.0, 1e4),
+    **{f"arm.waypoints.{w}.xyz_m": (-3.0, 3.0) for w in _WAYPOINT_NAMES},
+    **{f"arm.waypoints.{w}.quat_wxyz": (-1.0, 1.0) for w in _WAYPOINT_NAMES},
 }
 """Allowed range of every numeric key, by dotted name (units in the key's suffix)."""
 
 T = TypeVar("T")
+
+_DEGREE_UNITS = {"_degps2": "_radps2", "_degps": "_radps", "_deg": "_rad"}
+"""Degree-based key suffixes in the files and the radian fields they become."""
 
 
 def _number(key: str, value: object, integer: bool) -> float:
@@ -169,9 +206,16 @@ def _fill(cls: type[T], prefix: str, table: object, nested: dict[str, Any] | Non
         dotted = f"{prefix}.{key}"
         if dotted not in RANGES or key in values:
             raise ScenarioError(f"{dotted}: unknown key", dotted)
-        if key.endswith("_deg"):
-            name = key[: -len("_deg")] + "_rad"
-            values[name] = math.radians(_number(dotted, raw, False))
+        unit = next((u for u in _DEGREE_UNITS if key.endswith(u)), None)
+        if unit is not None:
+            name = key[: -len(unit)] + _DEGREE_UNITS[unit]
+            if isinstance(raw, list):
+                values[name] = tuple(math.radians(_number(dotted, v, False)) for v in raw)
+            else:
+                values[name] = math.radians(_number(dotted, raw, False))
+        elif isinstance(raw, list):
+            name = key
+            values[name] = tuple(_number(dotted, v, False) for v in raw)
         else:
             name = key
             values[name] = _number(dotted, raw, fields[name].type in ("int", int))
@@ -207,6 +251,8 @@ def _build(doc: dict[str, Any], base: Path, name: str) -> Scenario:
         "rover",
         "dynamics",
         "physics",
+        "arm",
+        "sample",
     }
     for key in doc:
         if key not in allowed:
@@ -235,7 +281,18 @@ def _build(doc: dict[str, Any], base: Path, name: str) -> Scenario:
         raise ScenarioError(
             f"physics.control_period_s: {err}", "physics.control_period_s"
         ) from None
+    arm = _arm_settings(_section("arm", doc.get("arm", {})))
+    sample_doc = _section("sample", doc.get("sample", {}))
+    for key in sample_doc:
+        if f"sample.{key}" not in RANGES:
+            raise ScenarioError(f"sample.{key}: unknown key", f"sample.{key}")
+    sample_xy = (
+        _number("sample.x_m", sample_doc.get("x_m", 72.3), False),
+        _number("sample.y_m", sample_doc.get("y_m", 30.47), False),
+    )
     return Scenario(
+        arm=arm,
+        sample_xy=sample_xy,
         name=_text("name", doc.get("name", name)),
         description=_text("description", doc.get("description", "")),
         path_file=_file(base, "path.file", path_table["file"]),
@@ -246,6 +303,38 @@ def _build(doc: dict[str, Any], base: Path, name: str) -> Scenario:
         dynamics=_fill(RoverDynamics, "dynamics", doc.get("dynamics", {})),
         physics=physics,
     )
+
+
+def _arm_pose(key: str, table: object) -> ArmPose:
+    """``{xyz_m = [x, y, z], quat_wxyz = [w, x, y, z]}`` → ArmPose (quaternion normalised)."""
+    doc = _section(key, table)
+    for k in doc:
+        if k not in ("xyz_m", "quat_wxyz"):
+            raise ScenarioError(f"{key}.{k}: unknown key", f"{key}.{k}")
+    xyz, quat = doc.get("xyz_m"), doc.get("quat_wxyz")
+    if not (isinstance(xyz, list) and len(xyz) == 3):
+        raise ScenarioError(f"{key}.xyz_m: expected [x, y, z] in metres", f"{key}.xyz_m")
+    if not (isinstance(quat, list) and len(quat) == 4):
+        raise ScenarioError(f"{key}.quat_wxyz: expected [w, x, y, z]", f"{key}.quat_wxyz")
+    p = tuple(_number(f"{key}.xyz_m", v, False) for v in xyz)
+    q = [_number(f"{key}.quat_wxyz", v, False) for v in quat]
+    norm = math.sqrt(sum(v * v for v in q))
+    if norm < 0.5:
+        raise ScenarioError(f"{key}.quat_wxyz: not a unit quaternion", f"{key}.quat_wxyz")
+    return ArmPose((p[0], p[1], p[2]), (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm))
+
+
+def _arm_settings(doc: dict[str, Any]) -> ArmSettings:
+    doc = dict(doc)
+    scheduler = _fill(ArmSchedulerConfig, "arm.scheduler", doc.pop("scheduler", {}))
+    gains = _fill(ArmGains, "arm.gains", doc.pop("gains", {}))
+    table = _section("arm.waypoints", doc.pop("waypoints", {}))
+    poses: dict[str, Any] = {}
+    for key, value in table.items():
+        if key not in _WAYPOINT_NAMES:
+            raise ScenarioError(f"arm.waypoints.{key}: unknown key", f"arm.waypoints.{key}")
+        poses[key] = _arm_pose(f"arm.waypoints.{key}", value)
+    return _fill(ArmSettings, "arm", doc, {"scheduler": scheduler, "gains": gains, **poses})
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

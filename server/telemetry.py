@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from server.mission_modes import ARM_MODES, GRASP_STATES
 from server.sim.names import CORNERS, WHEELS
 
 PHASES = ("idle", "driving", "arm", "done", "failed")
@@ -56,6 +57,26 @@ ROVER_COLUMNS: tuple[str, ...] = (
     *_per("contact", WHEELS),
 )
 """Columns of the rover, SI units and radians (docs/telemetry.md lists them with units)."""
+
+ARM_JOINTS = ("q1", "q2", "q3", "q4", "q5", "q6")
+
+ARM_COLUMNS: tuple[str, ...] = (
+    *ARM_JOINTS,
+    *(f"{q}_cmd" for q in ARM_JOINTS),
+    *(f"tau_{q}" for q in ARM_JOINTS),
+    "ee_x",
+    "ee_y",
+    "ee_z",
+    "sample_x",
+    "sample_y",
+    "sample_z",
+    "arm_mode",
+    "grasp",
+)
+"""Columns of the arm: joints [rad], torques [N·m], the end effector in the arm-base frame and
+the sample in the world [m], the scheduler's mode and the grasp state (codes)."""
+
+MISSION_COLUMNS: tuple[str, ...] = ROVER_COLUMNS + ARM_COLUMNS
 
 
 class FrameLayout:
@@ -126,8 +147,6 @@ def write_csv(columns: Mapping[str, NDArray[np.float64]], path: Path) -> None:
 
 def csv_text(columns: Mapping[str, NDArray[np.float64]]) -> str:
     """Telemetry as CSV text (numbers with 9 significant digits)."""
-    from server.mission_modes import ARM_MODES
-
     names = list(columns)
     n = len(next(iter(columns.values()))) if names else 0
     text: dict[str, list[str]] = {}
@@ -137,6 +156,8 @@ def csv_text(columns: Mapping[str, NDArray[np.float64]]) -> str:
             text[name] = [PHASES[int(v)] for v in values]
         elif name == "arm_mode":
             text[name] = [ARM_MODES[int(v)] for v in values]
+        elif name == "grasp":
+            text[name] = [GRASP_STATES[int(v)] for v in values]
         else:
             text[name] = [f"{v:.9g}" for v in values]
     buf = io.StringIO()

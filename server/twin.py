@@ -17,15 +17,25 @@ import numpy as np
 from numpy.typing import NDArray
 
 from server import commands as cmd
+from server.arm_phase import ArmPhase, ArmPlanError, ArmStep
+from server.control.arm_ik import ArmKinematics
+from server.control.arm_scheduler import MODE_OFF
 from server.control.drive_controller import DriveConfig, DriveController, DriveOutput
-from server.mission_modes import Mode
+from server.mission_modes import GRASP_STATES, Mode
 from server.path_files import PathError, load_path_file
 from server.safety_gate import gate_torques
 from server.scenario import Scenario
-from server.sim.rover_sim import RoverSense, RoverSim
+from server.sim.arm_model import ARM_NAMES, arm_mjcf_xml
+from server.sim.rover_sim import ArmReading, RoverSense, RoverSim
 from server.sim.terrain import HeightGrid, load_stl_height_grid
 from server.snapshot import Snapshot
-from server.telemetry import PHASES, ROVER_COLUMNS, FrameLayout, TelemetryLog
+from server.telemetry import MISSION_COLUMNS, PHASES, FrameLayout, TelemetryLog
+
+REST_SPEED_MPS = 0.002
+REST_YAW_RATE = 0.002
+"""Below these [m/s, rad/s] the rover counts as standing still."""
+REST_TIME_S = 1.0
+"""How long the rover must stand still at the goal before the arm phase starts [s]."""
 
 EDGE_MARGIN_M = 2.0
 """A path must keep this far inside the terrain's edges [m] (the rover's half length + room)."""
@@ -73,6 +83,21 @@ def check_on_terrain(waypoints: NDArray[np.float64], grid: HeightGrid) -> None:
         )
 
 
+def load_grid(scenario: Scenario) -> HeightGrid:
+    """The scenario's terrain as a height grid."""
+    return load_stl_height_grid(scenario.terrain.file, spacing_m=scenario.terrain.grid_spacing_m)
+
+
+def check_sample_on_terrain(xy: tuple[float, float], grid: HeightGrid) -> None:
+    """Raise PathError when the sample position is off the terrain (or within 0.5 m of its edge)."""
+    if float(grid.distance_to_edge(xy[0], xy[1])) < 0.5:
+        raise PathError(
+            f"sample ({xy[0]:.2f}, {xy[1]:.2f}) is off the terrain (terrain x "
+            f"{grid.x0:.1f}..{grid.x1:.1f}, y {grid.y0:.1f}..{grid.y1:.1f})",
+            field="sample",
+        )
+
+
 def start_pose(
     scenario: Scenario, waypoints: NDArray[np.float64], from_path: bool
 ) -> tuple[float, float, float]:
@@ -97,19 +122,43 @@ class Twin:
         scenario: Scenario,
         waypoints: NDArray[np.float64] | None = None,
         grid: HeightGrid | None = None,
+        sample_xy: tuple[float, float] | None = None,
     ) -> None:
         self.scenario = scenario
-        self.grid = grid or load_stl_height_grid(
-            scenario.terrain.file, spacing_m=scenario.terrain.grid_spacing_m
-        )
+        self.grid = grid or load_grid(scenario)
         self._path_from_user = waypoints is not None
         path = load_path_file(scenario.path_file) if waypoints is None else waypoints
         check_on_terrain(path, self.grid)
-        self.sim = RoverSim(self.grid, scenario.rover, scenario.dynamics, scenario.physics)
+        self.sim = RoverSim(
+            self.grid,
+            scenario.rover,
+            scenario.dynamics,
+            scenario.physics,
+            scenario.arm_geometry,
+            scenario.sample,
+        )
+        self.sample_xy = sample_xy or scenario.sample_xy
+        if self.sample_xy is not None:
+            check_sample_on_terrain(self.sample_xy, self.grid)
         self.dt = scenario.physics.control_period_s
+        self.kinematics = ArmKinematics.from_mjcf_xml(
+            arm_mjcf_xml(scenario.arm_geometry), ARM_NAMES.ee_site
+        )
+        self.arm = ArmPhase(
+            self.kinematics,
+            scenario.arm,
+            np.asarray(scenario.arm_geometry.torque_limit_nm),
+            self.dt,
+        )
+        self.arm_home_q = self._solve_home()
+        self.sim.arm_home_q = self.arm_home_q
+        self._arm_hold = self.arm_home_q.copy()
+        self._arm_step: ArmStep | None = None
+        self._still_since: float | None = None
+        self.drive_arrived = False
         self._torque_limits = self.sim.torque_limits
         self.drive = DriveController(drive_config(scenario), path, self.dt)
-        self.layout = FrameLayout(ROVER_COLUMNS)
+        self.layout = FrameLayout(MISSION_COLUMNS)
         self.log = TelemetryLog(self.layout)
         self._frame = self.layout.new_frame()
         self._commands: queue.SimpleQueue[cmd.Command] = queue.SimpleQueue()
@@ -158,6 +207,11 @@ class Twin:
         """Why the mission failed, if it did."""
         return self._failure
 
+    def sample_stored(self) -> bool:
+        """The sample is welded in the bin, within its release distance of the drop point."""
+        a = self.sim.arm_reading()
+        return a.stored and a.sample_to_storage_m <= self.scenario.arm.release_distance_m
+
     def mission_timeout_s(self) -> float:
         """The mission's time limit [s]: the scenario's, or 60 s + 3 × length / speed."""
         if self.scenario.drive.timeout_s > 0:
@@ -169,28 +223,90 @@ class Twin:
         """Advance the twin by one control period (simulation thread only)."""
         self._drain_commands()
         s = self.sim.sense()
-        tau, bad = gate_torques(self._control(s), self._torque_limits)
+        a = self.sim.arm_reading()
+        self.arm.observe(a.camera_pos)
+        rover_tau = self._control(s)
+        self.sim.set_parked(self._mode is not Mode.DRIVING or self._still_since is not None)
+        arm_tau = self._arm_control(s.t, a)
+        tau, bad = gate_torques(np.concatenate([rover_tau, arm_tau]), self._torque_limits)
         if bad:
             self._fail("controller_error: non-finite torque command")
         self.sim.actuate(tau)
-        self._record(s, tau)
+        self._record(s, a, tau)
         self.sim.advance()
         self._note_warnings()
         self._snapshot = self._make_snapshot()
 
     def _control(self, s: RoverSense) -> NDArray[np.float64]:
         """Mission logic and the drive controller; returns the motor torques [N·m]."""
+        if self._mode is Mode.DRIVING and self._still_since is not None:
+            return self._come_to_rest(s)
         if self._mode is Mode.DRIVING:
             out = self.drive.step(
                 s.t - self._t0, (s.x, s.y, s.yaw), s.v, s.steer, s.steer_rate, s.omega, self._v_set
             )
             self._last = out
             if out.arrived:
-                self._mode = Mode.DONE
+                self._still_since = s.t
+                self.drive_arrived = True
             elif s.t - self._t0 > self.mission_timeout_s():
                 self._fail("timeout: the rover did not reach the end of the path in time")
             return out.tau
         return self.drive.hold(s.steer, s.steer_rate, s.omega)
+
+    def _come_to_rest(self, s: RoverSense) -> NDArray[np.float64]:
+        """At the goal: brake until the rover has stood still for REST_TIME_S, then the arm.
+
+        The camera must see the sample from where the arm base will stay: planning while the
+        rover still rolls (the seed's "at goal" allows up to 0.05 m/s) would miss it by cm.
+        """
+        assert self._still_since is not None
+        if abs(s.v) > REST_SPEED_MPS or abs(s.yaw_rate) > REST_YAW_RATE:
+            self._still_since = s.t
+        elif s.t - self._still_since >= REST_TIME_S:
+            self._still_since = None
+            if self.sample_xy is None:
+                self._mode = Mode.DONE  # nothing to pick: the mission ends at the goal
+            else:
+                self._begin_arm(s.t)
+        return self.drive.hold(s.steer, s.steer_rate, s.omega)
+
+    def _solve_home(self) -> NDArray[np.float64]:
+        """Joint angles of the stowed (home) pose, by IK from the scenario's seed."""
+        home = self.scenario.arm.home
+        result = self.kinematics.solve(
+            np.asarray(home.pos), np.asarray(home.quat), np.asarray(self.scenario.arm.home_seed_rad)
+        )
+        if not result.converged:
+            raise ArmPlanError(f"the arm's home waypoint cannot be reached: {result.reason}")
+        return result.q
+
+    def _begin_arm(self, t: float) -> None:
+        """Sense, plan and start the arm phase; an unreachable sample fails the mission."""
+        a = self.sim.arm_reading()
+        try:
+            self.arm.start(t, a.q, a.up)
+        except ArmPlanError as err:
+            self._fail(str(err))
+            return
+        self._mode = Mode.ARM
+
+    def _arm_control(self, t: float, a: ArmReading) -> NDArray[np.float64]:
+        """Arm torques [N·m]: the arm phase in mode ARM, else hold the arm where it is told."""
+        if self._mode is not Mode.ARM:
+            return self.arm.hold(a, self._arm_hold)
+        step = self.arm.step(t, a)
+        self._arm_step = step
+        if step.engage_grasp:
+            self.sim.engage_grasp()
+        if step.release_to_storage:
+            self.sim.store_sample()
+        if step.command.finished:
+            self._mode = Mode.DONE
+        elif step.command.failed:
+            self._fail(step.command.failure_reason or "the arm phase failed")
+        self._arm_hold = step.command.q_cmd
+        return step.tau
 
     # -- commands --------------------------------------------------------------------------
     def _drain_commands(self) -> None:
@@ -215,6 +331,8 @@ class Twin:
                     self._mode = Mode.DRIVING
                     self._t0 = self.sim.time
                     self._failure = None
+                    self.drive_arrived = False
+                    self._still_since = None
                     self.drive.reset()
             case cmd.PauseMission():
                 if self._mode is Mode.DRIVING:
@@ -229,10 +347,24 @@ class Twin:
                     self._mode = Mode.IDLE
             case cmd.ResetMission():
                 self._place_at_start()
+            case cmd.StartPickup():
+                if self._mode in (Mode.IDLE, Mode.DONE) and self.arm.scheduler is None:
+                    self._begin_arm(self.sim.time)
 
     def _place_at_start(self) -> None:
         x, y, yaw = start_pose(self.scenario, self._path, self._path_from_user)
-        self.sim.place(x, y, yaw)
+        self.sim.place(x, y, yaw, self.sample_xy)
+        self.arm = ArmPhase(
+            self.kinematics,
+            self.scenario.arm,
+            np.asarray(self.scenario.arm_geometry.torque_limit_nm),
+            self.dt,
+        )
+        self._arm_hold = self.arm_home_q.copy()
+        self._arm_step = None
+        self._still_since = None
+        self.drive_arrived = False
+        """The drive ended at the goal of the current path (the arm phase may follow)."""
         self.drive.reset()
         self.log.clear()
         self._mode = Mode.IDLE
@@ -275,8 +407,15 @@ class Twin:
         self._span_tau = self.layout.span("tau_drive_LF", 10)
         self._span_susp = self.layout.span("rocker_L", 5)
         self._span_contact = self.layout.span("contact_LF", 6)
+        self._span_q = self.layout.span("q1", 6)
+        self._span_q_cmd = self.layout.span("q1_cmd", 6)
+        self._span_tau_arm = self.layout.span("tau_q1", 6)
+        self._span_ee = self.layout.span("ee_x", 3)
+        self._span_sample = self.layout.span("sample_x", 3)
+        self._i_arm_mode = ix["arm_mode"]
+        self._i_grasp = ix["grasp"]
 
-    def _record(self, s: RoverSense, tau: NDArray[np.float64]) -> None:
+    def _record(self, s: RoverSense, a: ArmReading, tau: NDArray[np.float64]) -> None:
         f = self._frame
         f[self._scalar_cols] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
         f[self._i_phase] = _PHASE_OF_MODE[self._mode]
@@ -297,7 +436,17 @@ class Twin:
         f[self._span_steer_cmd] = self.drive.steer_cmd
         f[self._span_omega] = s.omega
         f[self._span_omega_cmd] = self.drive.omega_cmd
-        f[self._span_tau] = tau
+        f[self._span_tau] = tau[:10]
+        f[self._span_tau_arm] = tau[10:]
+        f[self._span_q] = a.q
+        step = self._arm_step
+        f[self._span_q_cmd] = self._arm_hold if step is None else step.command.q_cmd
+        f[self._span_ee] = a.ee_pos
+        f[self._span_sample] = a.sample_world
+        f[self._i_arm_mode] = MODE_OFF if step is None else step.command.mode
+        f[self._i_grasp] = GRASP_STATES.index(
+            "stored" if a.stored else "gripped" if a.grasped else "free"
+        )
         f[self._span_susp] = s.suspension
         f[self._span_contact] = s.contact
         self.log.append(f)

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")  # offscreen rendering; before mujoco is imported
+
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -10,7 +15,7 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from server.report.metrics import drive_metrics
+from server.report.writer import run_metrics
 from server.runner import HeadlessResult, run_headless
 from server.scenario import Scenario, load_scenario
 from server.sim.terrain import HeightGrid
@@ -56,20 +61,20 @@ def drive_mission(
     scenario: Scenario,
     waypoints: NDArray[np.float64] | None = None,
     grid: HeightGrid | None = None,
+    sample_xy: tuple[float, float] | None = None,
 ) -> MissionRun:
-    """Run a mission to its end and compute its metrics."""
-    twin = Twin(scenario, waypoints, grid)
+    """Run a mission to its end and compute its metrics (as the report does)."""
+    twin = Twin(scenario, waypoints, grid, sample_xy=sample_xy)
     result = run_headless(twin)
-    metrics = drive_metrics(
-        twin.log.columns(),
-        twin.path,
-        goal_radius_m=scenario.drive.goal_radius_m,
-        wall_time_s=result.wall_time_s,
-        final_mode=result.mode.value,
-    )
-    return MissionRun(twin, result, metrics)
+    return MissionRun(twin, result, run_metrics(twin, result))
 
 
 @pytest.fixture(scope="session")
 def path1_scenario() -> Scenario:
     return load_scenario("path1")
+
+
+@pytest.fixture(scope="session")
+def drive_only_scenario() -> Scenario:
+    """Path 1's settings without a sample: the mission ends when the rover stops at the goal."""
+    return dataclasses.replace(load_scenario("path1"), sample_xy=None)

@@ -13,9 +13,10 @@ import pytest
 import scipy.io
 
 from server.cli import main
-from server.telemetry import ROVER_COLUMNS
+from server.telemetry import MISSION_COLUMNS
 
 SHORT_PATH = "x,y\n57.93,36.49\n60.0,36.40\n62.0,36.10\n"
+SHORT_SAMPLE = "63.95,35.90"  # 2 m past the short path's end, within the arm's reach
 REQUIRED_COLUMNS = [
     "t",
     "x",
@@ -57,7 +58,8 @@ def short_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = folder / "short.csv"
     path.write_text(SHORT_PATH, encoding="utf-8")
     report = folder / "report"
-    assert main(["run", "path1", "--path", str(path), "--report", str(report), "--quiet"]) == 0
+    args = ["run", "path1", "--path", str(path), "--report", str(report), "--quiet"]
+    assert main([*args, "--sample", SHORT_SAMPLE]) == 0
     return report
 
 
@@ -65,14 +67,15 @@ def test_report_files(short_report: Path) -> None:
     names = {p.name for p in short_report.iterdir()}
     expected = {"telemetry.csv", "metrics.json", "desired_path.csv", "path_xy.png"}
     expected |= {"steering.png", "wheel_speeds.png", "chassis_speed.png", "attitude.png"}
-    expected |= {"suspension.png", "torques.png"}
+    expected |= {"suspension.png", "torques.png", "arm_ee_path.png", "arm_joints.png"}
+    expected |= {"arm_torques.png", "mission.mp4"}
     assert expected <= names
 
 
 def test_telemetry_csv_columns(short_report: Path) -> None:
     lines = (short_report / "telemetry.csv").read_text(encoding="utf-8").splitlines()
     header = lines[0].split(",")
-    assert header == list(ROVER_COLUMNS)
+    assert header == list(MISSION_COLUMNS)
     assert set(REQUIRED_COLUMNS) <= set(header)
     first = dict(zip(header, lines[1].split(","), strict=True))
     assert first["phase"] == "driving"
@@ -94,6 +97,9 @@ def test_metrics_json(short_report: Path) -> None:
     ):
         assert key in m
     assert m["reached_goal"] is True
+    assert m["sample_stored"] is True
+    assert m["mission_success"] is True
+    assert len(m["ee_waypoint_errors_m"]) == 6
     assert set(m["wheel_contact_fraction"]) == {"LF", "LM", "LB", "RF", "RM", "RB"}
     assert m["real_time_factor"] > 0
 
@@ -120,7 +126,7 @@ def test_mat_file_with_struct_name(tmp_path: Path) -> None:
     )
     report = tmp_path / "r"
     args = ["run", "path1", "--path", f"{f}:rover_path2", "--report", str(report)]
-    assert main([*args, "--quiet", "--no-plots"]) == 0
+    assert main([*args, "--quiet", "--no-plots", "--no-video", "--sample", "63.5,36.2"]) == 0
     desired = np.loadtxt(report / "desired_path.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(desired[:, 0], x[:, 0] + 0.5)
 
@@ -148,6 +154,12 @@ def test_bad_path_files(
     assert main(["run", "path1", "--path", str(f), "--report", str(report)]) == 2
     one_line_error(capsys)
     assert not report.exists(), "bad input must change nothing"
+
+
+@pytest.mark.parametrize("sample", ["nan,1", "1", "a,b", "0,0"])
+def test_bad_sample(capsys: pytest.CaptureFixture[str], sample: str) -> None:
+    assert main(["run", "path1", "--sample", sample]) == 2
+    assert "sample" in one_line_error(capsys)
 
 
 @pytest.mark.parametrize("speed", ["nan", "inf", "-0.1", "fast", "5"])

@@ -15,8 +15,8 @@ PATH = np.array([[0.0, 0.0], [10.0, 0.0]])
 
 
 @pytest.fixture
-def twin(path1_scenario: Scenario) -> Twin:
-    return Twin(path1_scenario, PATH, plane_grid())
+def twin(drive_only_scenario: Scenario) -> Twin:
+    return Twin(drive_only_scenario, PATH, plane_grid())
 
 
 def mode(twin: Twin) -> Mode:

@@ -52,13 +52,17 @@ def drive_metrics(
     goal_radius_m: float,
     wall_time_s: float,
     final_mode: str,
+    arrived: bool | None = None,
 ) -> dict[str, Any]:
     """Tracking, goal, contact and speed figures of the drive (see docs/metrics.md).
 
     Cross-track error is the distance from the chassis centre to the desired polyline over the
-    rows in the driving phase; ``reached_goal`` means the drive ended (mode done), stopped
-    (|v| < 0.05 m/s) within ``goal_radius_m`` of the last waypoint.
+    rows in the driving phase; ``reached_goal`` means the drive ended at the goal (``arrived``;
+    by default: the final mode is done) stopped (|v| < 0.05 m/s) within ``goal_radius_m`` of
+    the last waypoint.
     """
+    if arrived is None:
+        arrived = final_mode == "done"
     t = columns["t"]
     driving = columns["phase"] == DRIVING
     x, y = columns["x"], columns["y"]
@@ -78,7 +82,7 @@ def drive_metrics(
     return {
         "final_mode": final_mode,
         "reached_goal": bool(
-            final_mode == "done" and final_err <= goal_radius_m and final_speed < STOPPED_SPEED_MPS
+            arrived and final_err <= goal_radius_m and final_speed < STOPPED_SPEED_MPS
         ),
         "cross_track_rms_m": float(np.sqrt(np.mean(ct * ct))),
         "cross_track_max_m": float(ct.max()),

@@ -13,7 +13,10 @@ y left, z up, origin at the foot of joint 1 on the chassis front)::
 
 With every q = 0 the arm points straight forward, horizontally. Positive q2, q3, q4, q6 turn
 about +y, which tips the link's +x axis down; positive q1, q5 turn about +z (to the left).
-The tool points along link6's +x; ``ee_site`` is the grasp centre between the fingers.
+The tool points along link6's +x; ``ee_site`` is the grasp centre between the fingers, whose
+tips reach 0.02 m (the sample's radius) past it. With q5 = 0 the axes of q2, q3, q4 and q6
+are parallel (a wrist singularity: one pose, a one-parameter family of joint angles, and no
+roll about the tool axis).
 
 One builder makes the arm with bare names (``q1``, ``link1``, ``mount``, ``ee_site``); both the
 arm-only model (:func:`build_arm_spec`, the MJCF Pinocchio loads) and the rover
@@ -96,6 +99,8 @@ class ArmGeometry:
     0.05 m wrist offsets and a 0.10 m tool (reach from the shoulder 1.866 m), a light arm
     (25 kg, Mars gravity), armature standing for the geared motors' rotor inertia (it keeps
     the 50 Hz torque loops stable), and limits wide enough to fold the arm back over the deck.
+    With 0.5 kg·m² on every joint (the wrist links add only ~0.01 kg·m²) a wrist PD loop at
+    50 Hz stays stable for Kd up to about 2·J/dt ≈ 50 N·m·s/rad.
 
     Per-joint tuples are in joint order q1 … q6.
     """
@@ -114,7 +119,7 @@ class ArmGeometry:
     """q6 to the grasp centre ``ee_site`` along link6's x [m]."""
 
     lower_rad: tuple[float, ...] = (
-        -170.0 * _DEG,
+        -120.0 * _DEG,
         -190.0 * _DEG,
         -170.0 * _DEG,
         -180.0 * _DEG,
@@ -123,14 +128,19 @@ class ArmGeometry:
     )
     """Lower joint limits [rad]."""
     upper_rad: tuple[float, ...] = (
-        170.0 * _DEG,
+        120.0 * _DEG,
         100.0 * _DEG,
         170.0 * _DEG,
         180.0 * _DEG,
         180.0 * _DEG,
         135.0 * _DEG,
     )
-    """Upper joint limits [rad]. q2 goes past −180° so the arm can fold back over the deck."""
+    """Upper joint limits [rad].
+
+    q2 goes past −180° so the arm reaches behind itself "over the top" (stowing, the bin on
+    the deck). q1 stops at ±120°: turning the turret round instead would swing the shoulder
+    into the chassis front, and with ±120° the IK cannot pick that branch.
+    """
 
     mount_mass_kg: float = 1.0
     link_masses_kg: tuple[float, ...] = (4.0, 8.0, 6.0, 2.5, 1.5, 2.0)
@@ -282,14 +292,16 @@ def _add_gripper(link6: mujoco.MjsBody, geo: ArmGeometry) -> None:
         quat=_X_AXIS_QUAT,
     )
     _visual(link6, _GEOM.mjGEOM_BOX, _DARK_RGBA, size=(0.012, 0.045, 0.025), pos=(0.5 * t, 0, 0))
-    finger_len = 0.5 * t + 0.025
+    # Fingers from just past the palm to 0.02 m past the grasp centre (the sample's radius),
+    # so a held sample can be set down on a surface without the fingertips going through it.
+    root, tip = 0.5 * t + 0.012, t + 0.02
     for side in (-1.0, 1.0):
         _visual(
             link6,
             _GEOM.mjGEOM_BOX,
             _FINGER_RGBA,
-            size=(0.5 * finger_len, 0.006, 0.015),
-            pos=(0.5 * t + 0.012 + 0.5 * finger_len, side * 0.029, 0.0),
+            size=(0.5 * (tip - root), 0.006, 0.015),
+            pos=(0.5 * (root + tip), side * 0.029, 0.0),
         )
 
 
@@ -297,8 +309,8 @@ def _build_bare_arm(geo: ArmGeometry) -> mujoco.MjSpec:
     """The arm with unprefixed names, in radians; attach it with a non-empty prefix."""
     spec = mujoco.MjSpec()
     spec.compiler.degree = False
-    spec.modelname = "arm"
-    spec.option.gravity = [0.0, 0.0, -MARS_GRAVITY_MPS2]
+    # No options here: MuJoCo 4 warns on attach when the child's options differ from the
+    # parent's (it keeps the parent's), so the host model alone sets gravity, time step ….
 
     mount = spec.worldbody.add_body()
     mount.name = _BARE.mount
@@ -402,13 +414,14 @@ def attach_arm(
     geo: ArmGeometry,
     prefix: str = ARM_PREFIX,
 ) -> mujoco.MjsBody:
-    """Attach the arm under ``parent_body`` of ``spec``, its base at ``pos`` [m], ``quat`` (w-x-y-z).
+    """Attach the arm under ``parent_body`` of ``spec`` with its base at ``pos``, ``quat``.
 
-    The pose is the arm-base frame in ``parent_body``'s frame. The arm's joints, bodies,
-    site, actuators and sensors come along with the names of :func:`build_arm_spec`
-    (``<prefix>q1``, ``<prefix>q1_motor``, ``<prefix>q1_pos`` …); the arm's joint ranges
-    stay in radians whatever ``spec.compiler.degree`` says. ``spec`` must be the spec that
-    owns ``parent_body``. Returns the attached ``<prefix>mount`` body.
+    ``pos`` [m] and ``quat`` (w-x-y-z) are the arm-base frame in ``parent_body``'s frame.
+    The arm's bodies, joints, site, actuators and sensors come along with the names of
+    :func:`build_arm_spec` (``<prefix>q1``, ``<prefix>q1_motor``, ``<prefix>q1_pos`` …); its
+    joint ranges keep their radian values whatever ``spec.compiler.degree`` says (the
+    attached arm carries its own compiler settings). ``spec`` must own ``parent_body``.
+    Returns the attached ``<prefix>mount`` body.
     """
     _check_prefix(prefix)
     if len(pos) != 3 or len(quat) != 4:

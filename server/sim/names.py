@@ -62,3 +62,17 @@ def grouser(wheel: str, k: int) -> str:
 def coupling(name: str) -> str:
     """Name of a joint-equality coupling constraint."""
     return f"couple_{name}"
+
+
+SAMPLE: Final = "sample"
+SAMPLE_JOINT: Final = "sample_free"
+STORAGE: Final = "storage"
+STORAGE_SITE: Final = "storage_site"
+GROUND_WELD: Final = "ground_weld"
+"""Weld world → sample while it lies where it settled."""
+GRASP_WELD: Final = "grasp_weld"
+"""Weld gripper → sample, engaged when the end effector reaches the sample."""
+STORE_WELD: Final = "store_weld"
+"""Weld storage → sample, engaged when the sample is released into the bin."""
+SAMPLE_POS_SENSOR: Final = "camera_sample_pos"
+SAMPLE_QUAT_SENSOR: Final = "camera_sample_quat"

@@ -43,6 +43,10 @@ class RoverGeometry:
     bracket_mass_kg: float = 4.0
     wheel_mass_kg: float = 12.0
     differential_mass_kg: float = 2.0
+    arm_mount_m: tuple[float, float, float] = (0.88, 0.0, 0.05)
+    """The arm base (joint 1's foot) on the chassis front, in the chassis frame [m]."""
+    storage_m: tuple[float, float, float] = (0.43, -0.30, 0.35)
+    """The sample bin's drop point on the deck, in the chassis frame [m]."""
 
     @property
     def L(self) -> float:

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from server.sim import names
+from server.sim.arm_model import ARM_NAMES
 
 
 def _joint_qpos(m: mujoco.MjModel, joint: str) -> int:
@@ -39,7 +40,7 @@ class RoverIds:
     drive_act: NDArray[np.intp]
     steer_act: NDArray[np.intp]
     motor_act: NDArray[np.intp]
-    """Drive then steering actuators: the order of every torque vector."""
+    """Drive, steering, then arm actuators: the order of every torque vector."""
     geom_wheel: NDArray[np.intp]
     """For every geom id, the index of the wheel it belongs to (wheel order), or −1."""
     terrain_geom: int
@@ -47,6 +48,20 @@ class RoverIds:
     """Every grouser contact geom, all wheels."""
     grouser_wheel_body: NDArray[np.intp]
     """For each grouser geom, the id of its wheel body."""
+    arm_qpos: NDArray[np.intp]
+    arm_dof: NDArray[np.intp]
+    arm_act: NDArray[np.intp]
+    arm_mount_body: int
+    ee_site: int
+    sample_body: int
+    sample_qpos: int
+    sample_dof: int
+    storage_site: int
+    ground_weld: int
+    grasp_weld: int
+    store_weld: int
+    camera_pos_adr: int
+    """Address of the transform sensor's position (3 values) in ``sensordata``."""
 
     @classmethod
     def resolve(cls, m: mujoco.MjModel) -> RoverIds:
@@ -60,6 +75,7 @@ class RoverIds:
         )
         drive_act = _index([m.actuator(names.motor(names.drive(w))).id for w in names.WHEELS])
         steer_act = _index([m.actuator(names.motor(names.steer(c))).id for c in names.CORNERS])
+        arm_act = _index([m.actuator(a).id for a in ARM_NAMES.motors])
         suspension = [names.rocker("L"), names.rocker("R"), names.bogie("L"), names.bogie("R")]
         return cls(
             free_qpos=_joint_qpos(m, names.FREE_JOINT),
@@ -72,9 +88,22 @@ class RoverIds:
             suspension_qpos=_index([_joint_qpos(m, j) for j in [*suspension, names.DIFFERENTIAL]]),
             drive_act=drive_act,
             steer_act=steer_act,
-            motor_act=np.concatenate([drive_act, steer_act]),
+            motor_act=np.concatenate([drive_act, steer_act, arm_act]),
             geom_wheel=geom_wheel,
             terrain_geom=int(m.geom(names.TERRAIN).id),
+            arm_qpos=_index([_joint_qpos(m, j) for j in ARM_NAMES.joints]),
+            arm_dof=_index([_joint_dof(m, j) for j in ARM_NAMES.joints]),
+            arm_act=arm_act,
+            arm_mount_body=int(m.body(ARM_NAMES.mount).id),
+            ee_site=int(m.site(ARM_NAMES.ee_site).id),
+            sample_body=int(m.body(names.SAMPLE).id),
+            sample_qpos=_joint_qpos(m, names.SAMPLE_JOINT),
+            sample_dof=_joint_dof(m, names.SAMPLE_JOINT),
+            storage_site=int(m.site(names.STORAGE_SITE).id),
+            ground_weld=int(m.equality(names.GROUND_WELD).id),
+            grasp_weld=int(m.equality(names.GRASP_WELD).id),
+            store_weld=int(m.equality(names.STORE_WELD).id),
+            camera_pos_adr=int(m.sensor_adr[m.sensor(names.SAMPLE_POS_SENSOR).id]),
             grouser_geoms=grousers,
             grouser_wheel_body=np.asarray(m.geom_bodyid[grousers], dtype=np.intp),
         )

@@ -13,18 +13,22 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from server.sim import names
+from server.sim import grasp, names
+from server.sim.arm_model import ArmGeometry
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
 from server.sim.rover_ids import RoverIds
-from server.sim.rover_model import COLLIDE_TERRAIN_TYPE, add_rover
-from server.sim.terrain import HeightGrid, add_height_field
+from server.sim.rover_model import COLLIDE_TERRAIN_TYPE
+from server.sim.sample_model import SampleConfig
+from server.sim.terrain import HeightGrid
+from server.sim.world import build_world_spec
 
-TERRAIN_CONAFFINITY = 2
 SETTLE_DAMPING_NMS = 2000.0
 """Drive and steering damping while settling [N·m·s/rad]: a brake that cannot oscillate."""
 PLACEMENT_CLEARANCE_M = 0.03
 """Gap between the lowest grouser and the ground when the rover is placed [m]."""
 
+PARKED_NOSLIP_ITERATIONS = 5
+"""No-slip solver passes per step while the rover is parked (see ``RoverSim.set_parked``)."""
 GROUSER_CULL_MARGIN_M = 0.02
 """Grousers up to this height above their axle stay active [m]."""
 
@@ -86,50 +90,23 @@ def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, fl
     )
 
 
-def build_world_spec(
-    grid: HeightGrid, geo: RoverGeometry, dyn: RoverDynamics, physics: PhysicsConfig
-) -> mujoco.MjSpec:
-    """MjSpec of the terrain height field and the rover (radians, implicit-fast integrator)."""
-    spec = mujoco.MjSpec()
-    spec.compiler.degree = False
-    spec.modelname = "rovertwin"
-    spec.option.timestep = physics.timestep_s
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
-    _, geom = add_height_field(spec, grid, name=names.TERRAIN)
-    geom.contype = 1
-    geom.conaffinity = TERRAIN_CONAFFINITY
-    geom.friction = [dyn.friction, 0.005, 0.0001]
-    geom.rgba = list(MARS_SOIL_RGBA)
-    _add_sky_and_sun(spec)
-    add_rover(spec, geo, dyn, pos=(grid.x0 + 1.0, grid.y0 + 1.0, grid.z_max + 2.0))
-    return spec
+class ArmReading(NamedTuple):
+    """The arm's encoders and the camera, in the arm-base frame unless noted (copies)."""
 
-
-MARS_SOIL_RGBA = (0.72, 0.42, 0.26, 1.0)
-"""Martian regolith, a dusty orange-brown."""
-
-
-def _add_sky_and_sun(spec: mujoco.MjSpec) -> None:
-    """A butterscotch Martian sky and a low sun, for rendered views (no effect on physics)."""
-    sky = spec.add_texture()
-    sky.name = "mars_sky"
-    sky.type = mujoco.mjtTexture.mjTEXTURE_SKYBOX
-    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
-    sky.rgb1 = [0.85, 0.68, 0.50]
-    sky.rgb2 = [0.35, 0.22, 0.15]
-    sky.width = 256
-    sky.height = 256
-    sun = spec.worldbody.add_light()
-    sun.name = "sun"
-    sun.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
-    sun.dir = [0.4, 0.3, -0.85]
-    sun.diffuse = [0.9, 0.85, 0.8]
-    sun.castshadow = True
-    spec.visual.headlight.ambient = [0.35, 0.32, 0.30]
-    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 720
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64]
+    bias: NDArray[np.float64]
+    """Gravity and velocity-dependent joint torques [N·m] (``qfrc_bias``)."""
+    ee_pos: NDArray[np.float64]
+    camera_pos: NDArray[np.float64]
+    """The transform sensor: the sample's position [m]."""
+    up: NDArray[np.float64]
+    """World +z expressed in the arm-base frame."""
+    grasped: bool
+    stored: bool
+    ee_to_sample_m: float
+    sample_to_storage_m: float
+    sample_world: NDArray[np.float64]
 
 
 class RoverSim:
@@ -141,22 +118,30 @@ class RoverSim:
         geo: RoverGeometry,
         dyn: RoverDynamics,
         physics: PhysicsConfig,
+        arm: ArmGeometry | None = None,
+        sample: SampleConfig | None = None,
     ) -> None:
         self.grid = grid
+        self.arm_geometry = arm or ArmGeometry()
+        self.sample_config = sample or SampleConfig()
         self.geometry = geo
         self.dynamics = dyn
         self.physics = physics
         self.substeps = physics.substeps
-        self.spec = build_world_spec(grid, geo, dyn, physics)
+        self.spec = build_world_spec(grid, geo, dyn, physics, self.arm_geometry, self.sample_config)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.ids = RoverIds.resolve(self.model)
         self._nominal_damping = self.model.dof_damping.copy()
         self._warnings_seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
         self._warnings_total = 0
+        self.arm_home_q = np.zeros(len(self.ids.arm_qpos))
+        """Arm joint angles at placement [rad] (the stowed pose, set by the twin)."""
 
     # -- placement -------------------------------------------------------------------------
-    def place(self, x: float, y: float, yaw: float) -> None:
+    def place(
+        self, x: float, y: float, yaw: float, sample_xy: tuple[float, float] | None = None
+    ) -> None:
         """Put the rover at (x, y) [m] facing ``yaw`` [rad], tilted to the ground, then settle.
 
         The chassis is placed a few cm above the terrain plane fitted under its six wheels,
@@ -169,8 +154,23 @@ class RoverSim:
         adr = self.ids.free_qpos
         d.qpos[adr : adr + 3] = (x, y, z)
         d.qpos[adr + 3 : adr + 7] = rpy_to_quat(roll, pitch, yaw)
+        d.qpos[self.ids.arm_qpos] = self.arm_home_q
+        self._place_sample(sample_xy)
         mujoco.mj_forward(m, d)
         self.settle()
+
+    def _place_sample(self, xy: tuple[float, float] | None) -> None:
+        """Rest the sample on the ground at ``xy`` [m] (or park it far below when None)."""
+        d, ids = self.data, self.ids
+        for weld in (ids.ground_weld, ids.grasp_weld, ids.store_weld):
+            grasp.release_weld(d, weld)
+        a = ids.sample_qpos
+        if xy is None:
+            d.qpos[a : a + 3] = (self.grid.x0, self.grid.y0, self.grid.z_min - 20.0)
+        else:
+            z = self.grid.height_at(xy[0], xy[1]) + self.sample_config.radius_m + 0.002
+            d.qpos[a : a + 3] = (xy[0], xy[1], z)
+        d.qpos[a + 3 : a + 7] = (1.0, 0.0, 0.0, 0.0)
 
     def _ground_attitude(self, x: float, y: float, yaw: float) -> tuple[float, float, float]:
         """Roll, pitch [rad] and chassis height [m] that rest the rover on the local ground plane.
@@ -192,13 +192,20 @@ class RoverSim:
     def settle(self) -> None:
         """Let the rover come to rest on the ground with its wheels braked; time restarts at 0."""
         m, d = self.model, self.data
-        dofs = np.concatenate([self.ids.drive_dof, self.ids.steer_dof])
+        dofs = np.concatenate([self.ids.drive_dof, self.ids.steer_dof, self.ids.arm_dof])
         m.dof_damping[dofs] = SETTLE_DAMPING_NMS
         d.ctrl[:] = 0.0
-        mujoco.mj_step(m, d, nstep=max(1, round(self.physics.settle_time_s / m.opt.timestep)))
+        arm = self.ids.arm_dof
+        chunk = 10
+        for _ in range(max(1, round(self.physics.settle_time_s / m.opt.timestep / chunk))):
+            d.qfrc_applied[arm] = d.qfrc_bias[arm]  # hold the arm against gravity
+            mujoco.mj_step(m, d, nstep=chunk)
+        d.qfrc_applied[arm] = 0.0
         m.dof_damping[:] = self._nominal_damping
         d.time = 0.0
+        grasp.engage_weld(m, d, self.ids.ground_weld)
         d.qvel[self.ids.drive_dof] = 0.0
+        d.qvel[self.ids.arm_dof] = 0.0
         self._warnings_seen[:] = d.warning.number
         self._warnings_total = int(self._warnings_seen.sum())
 
@@ -253,6 +260,7 @@ class RoverSim:
         limits: NDArray[np.float64] = np.r_[
             np.full(len(names.WHEELS), dyn.drive_torque_limit_nm),
             np.full(len(names.CORNERS), dyn.steer_torque_limit_nm),
+            np.asarray(self.arm_geometry.torque_limit_nm),
         ]
         return limits
 
@@ -274,6 +282,48 @@ class RoverSim:
             d.xpos[ids.grouser_wheel_body, 2] + GROUSER_CULL_MARGIN_M
         )
         m.geom_contype[ids.grouser_geoms] = np.where(below, COLLIDE_TERRAIN_TYPE, 0)
+
+    def arm_reading(self) -> ArmReading:
+        """Arm encoders, gravity torques, end effector and camera (arm-base frame)."""
+        d, ids = self.data, self.ids
+        mount = ids.arm_mount_body
+        rot = d.xmat[mount].reshape(3, 3)
+        base = d.xpos[mount]
+        ee_world = d.site_xpos[ids.ee_site]
+        sample = d.xpos[ids.sample_body]
+        adr = ids.camera_pos_adr
+        return ArmReading(
+            q=d.qpos[ids.arm_qpos],
+            qd=d.qvel[ids.arm_dof],
+            bias=d.qfrc_bias[ids.arm_dof],
+            ee_pos=rot.T @ (ee_world - base),
+            camera_pos=d.sensordata[adr : adr + 3].copy(),
+            up=rot[2, :].copy(),
+            grasped=grasp.is_engaged(d, ids.grasp_weld),
+            stored=grasp.is_engaged(d, ids.store_weld),
+            ee_to_sample_m=float(np.linalg.norm(ee_world - sample)),
+            sample_to_storage_m=float(np.linalg.norm(d.site_xpos[ids.storage_site] - sample)),
+            sample_world=sample.copy(),
+        )
+
+    def engage_grasp(self) -> None:
+        """Weld the sample to the gripper where it is now (lifting it off the ground)."""
+        grasp.release_weld(self.data, self.ids.ground_weld)
+        grasp.engage_weld(self.model, self.data, self.ids.grasp_weld)
+
+    def set_parked(self, parked: bool) -> None:
+        """Parking brake: exact (no-slip) friction while the rover stands still.
+
+        MuJoCo's soft contacts let a braked rover creep down a 10° slope at ~1 mm/s, which
+        would move the arm base under a planned pick; a no-slip solver pass while parked
+        holds it (< 0.05 mm/s). Driving keeps the cheaper soft friction.
+        """
+        self.model.opt.noslip_iterations = PARKED_NOSLIP_ITERATIONS if parked else 0
+
+    def store_sample(self) -> None:
+        """Release the sample from the gripper into the bin (weld it to the storage)."""
+        grasp.release_weld(self.data, self.ids.grasp_weld)
+        grasp.engage_weld(self.model, self.data, self.ids.store_weld)
 
     def new_warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised since the last call (name → count); empty when none."""

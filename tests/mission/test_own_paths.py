@@ -42,9 +42,9 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_follows_own_path(case: str, path1_scenario: Scenario) -> None:
+def test_follows_own_path(case: str, drive_only_scenario: Scenario) -> None:
     make_path, slope, bumps = CASES[case]
-    run = drive_mission(path1_scenario, make_path(), plane_grid(slope, bumps))
+    run = drive_mission(drive_only_scenario, make_path(), plane_grid(slope, bumps))
     m = run.metrics
     assert m["reached_goal"], m
     assert m["cross_track_rms_m"] <= 0.10, m
@@ -54,8 +54,8 @@ def test_follows_own_path(case: str, path1_scenario: Scenario) -> None:
     assert m["min_wheel_contact_fraction"] >= 0.95
 
 
-def test_arc_turns_left_with_inner_wheels_steering_more(path1_scenario: Scenario) -> None:
-    run = drive_mission(path1_scenario, arc(), plane_grid())
+def test_arc_turns_left_with_inner_wheels_steering_more(drive_only_scenario: Scenario) -> None:
+    run = drive_mission(drive_only_scenario, arc(), plane_grid())
     cols = run.columns
     turning = (cols["phase"] == 1) & (cols["v"] > 0.25) & (cols["curvature_cmd"] > 0.1)
     assert turning.sum() > 500

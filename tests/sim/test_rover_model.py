@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from server.sim import names
+from server.sim.arm_model import ArmGeometry
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
 from server.sim.rover_sim import RoverSim, quat_to_rpy, rpy_to_quat
 from tests.conftest import plane_grid
@@ -23,7 +24,7 @@ def sim() -> RoverSim:
 
 def test_actuators_and_limits(sim: RoverSim) -> None:
     m = sim.model
-    assert m.nu == 10
+    assert m.nu == 16  # 6 drive, 4 steering, 6 arm joints
     for wheel in names.WHEELS:
         act = m.actuator(names.motor(names.drive(wheel)))
         np.testing.assert_allclose(act.ctrlrange, [-500.0, 500.0])
@@ -36,7 +37,7 @@ def test_actuators_and_limits(sim: RoverSim) -> None:
 def test_mars_gravity_and_mass(sim: RoverSim) -> None:
     np.testing.assert_allclose(sim.model.opt.gravity, [0.0, 0.0, -3.71])
     total = float(sim.model.body_subtreemass[sim.model.body(names.CHASSIS).id])
-    assert total == pytest.approx(RoverGeometry().total_mass_kg)
+    assert total == pytest.approx(RoverGeometry().total_mass_kg + ArmGeometry().total_mass_kg)
     assert sim.model.body(names.CHASSIS).mass[0] == pytest.approx(500.0)
 
 
@@ -56,6 +57,7 @@ def test_only_grousers_and_belly_touch_the_terrain(sim: RoverSim) -> None:
         m.geom(i).name for i in range(m.ngeom) if m.geom_contype[i] or m.geom_conaffinity[i]
     }
     expected = {m.geom(int(g)).name for g in sim.ids.grouser_geoms} | {"belly", names.TERRAIN}
+    expected |= {names.SAMPLE}
     culled = {m.geom(int(g)).name for g in sim.ids.grouser_geoms if m.geom_contype[g] == 0}
     assert colliding | culled == expected
 

@@ -1,0 +1,245 @@
+"""The arm phase of the mission: sense the sample, plan the waypoints, run the scheduler.
+
+Seed, arm section: once the rover stops, a transform sensor (the camera's stand-in) gives the
+sample's pose relative to the arm base; waypoints 3 (above the sample) and 4 (at it) come
+from it, 1, 2, 5, 6 (home, undock, approach storage, storage) are fixed; inverse kinematics
+turns all of them into joint space (each solve seeded by the previous solution); the task
+scheduler steps through its 13 modes; a PID per joint tracks the trapezoidal segments. The
+grasp is switched by the caller when the scheduler wants it and the end effector is close.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.control.arm_ik import ArmKinematics
+from server.control.arm_joint_control import ArmGains, ArmJointControl
+from server.control.arm_scheduler import ArmCommand, ArmScheduler, ArmSchedulerConfig
+from server.control.lag_filter import FirstOrderLag
+from server.sim.rover_sim import ArmReading
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ArmPose:
+    """An end-effector pose in the arm-base frame: position [m], quaternion w-x-y-z."""
+
+    pos: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+
+
+_DOWN = (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0)
+"""Tool x axis pointing down (a +90° turn about the arm base's y axis)."""
+_DOWN_TO_BIN = (0.6768, -0.2049, 0.6768, 0.2049)
+"""Pointing down, turned 33.7° toward the bin (atan2(−0.30, −0.45) seen from the base)."""
+
+
+def _pose(x: float, y: float, z: float, w: float, qx: float, qy: float, qz: float) -> ArmPose:
+    return ArmPose((x, y, z), (w, qx, qy, qz))
+
+
+@dataclass(frozen=True)
+class ArmSettings:
+    """Fixed waypoints, IK seeds and the arm phase's thresholds [SI, rad]."""
+
+    home: ArmPose = field(default_factory=lambda: _pose(-0.86, 0.0, 0.36, *_DOWN))
+    """Stowed over the front deck, gripper down."""
+    undock: ArmPose = field(default_factory=lambda: _pose(-0.86, 0.0, 0.51, *_DOWN))
+    """0.15 m straight up from home."""
+    approach_storage: ArmPose = field(
+        default_factory=lambda: _pose(-0.45, -0.30, 0.40, *_DOWN_TO_BIN)
+    )
+    """0.1 m above the bin, gripper down, turned toward the bin."""
+    storage: ArmPose = field(default_factory=lambda: _pose(-0.45, -0.30, 0.30, *_DOWN_TO_BIN))
+    """The bin's drop point (chassis (0.43, −0.30, 0.35) seen from the arm base)."""
+    pre_home: ArmPose = field(default_factory=lambda: _pose(-0.55, 0.0, 0.70, *_DOWN))
+    home_seed_rad: tuple[float, ...] = tuple(
+        math.radians(a) for a in (0.0, -105.0, -100.0, -45.0, 0.0, -15.0)
+    )
+    """IK start for home (the seed's Ig): upper arm up, forearm folded back over the deck."""
+    grasp_seed_rad: tuple[float, ...] = (0.0, 0.6, 0.9, 0.0, 0.0, 0.0)
+    """IK start for waypoint 3 (q1 is turned toward the sample first), like the seed's Ig."""
+    above_sample_m: float = 0.10
+    grasp_distance_m: float = 0.01
+    release_distance_m: float = 0.02
+    camera_filter_tau_s: float = 0.02
+    camera_noise_m: float = 0.0
+    grasp_orientation_weight: float = 0.1
+    scheduler: ArmSchedulerConfig = field(default_factory=ArmSchedulerConfig)
+    gains: ArmGains = field(default_factory=ArmGains)
+
+
+class ArmStep(NamedTuple):
+    """The arm phase's output for one step."""
+
+    tau: FloatArray
+    command: ArmCommand
+    engage_grasp: bool
+    release_to_storage: bool
+
+
+def pointing_down(up: FloatArray, toward: FloatArray) -> tuple[float, float, float, float]:
+    """Quaternion (w-x-y-z) of a tool frame whose x axis points down, y across ``toward``.
+
+    x_tool = −up; y_tool = the horizontal perpendicular to the direction to the target;
+    z_tool = x × y (a right-handed frame).
+    """
+    x = -up / np.linalg.norm(up)
+    az = math.atan2(float(toward[1]), float(toward[0]))
+    y_ref = np.array([-math.sin(az), math.cos(az), 0.0])
+    y = y_ref - (y_ref @ x) * x
+    y /= np.linalg.norm(y)
+    z = np.cross(x, y)
+    rot = np.column_stack([x, y, z])
+    return _quat_from_matrix(rot)
+
+
+def _quat_from_matrix(r: FloatArray) -> tuple[float, float, float, float]:
+    """Unit quaternion (w-x-y-z) of a rotation matrix (Shepperd's method)."""
+    t = float(np.trace(r))
+    if t > 0:
+        s = 2.0 * math.sqrt(1.0 + t)
+        return (0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s)
+    i = int(np.argmax(np.diag(r)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[0] = (r[k, j] - r[j, k]) / s
+    q[i + 1] = 0.25 * s
+    q[j + 1] = (r[j, i] + r[i, j]) / s
+    q[k + 1] = (r[k, i] + r[i, k]) / s
+    return (q[0], q[1], q[2], q[3])
+
+
+def _xyz(v: FloatArray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+class ArmPlanError(Exception):
+    """The sample cannot be picked: the reason says why (before any motion)."""
+
+
+@dataclass(frozen=True)
+class ArmPlan:
+    """Task-space waypoints 1–6 (+ pre-home) and their joint-space solutions."""
+
+    task: tuple[ArmPose, ...]
+    """W1 home, W2 undock, W3 above sample, W4 at sample, W5 approach storage, W6 storage,
+    W7 pre-home."""
+    joints: FloatArray
+    """(7, 6) joint angles [rad], same order."""
+    ik_times_s: tuple[float, ...] = ()
+
+
+class ArmPhase:
+    """Camera filter, waypoint planning, scheduler and joint control of the arm."""
+
+    def __init__(
+        self,
+        kinematics: ArmKinematics,
+        settings: ArmSettings,
+        torque_limits: FloatArray,
+        dt: float,
+        seed: int = 0,
+    ) -> None:
+        self.kin = kinematics
+        self.settings = settings
+        self.dt = dt
+        self.control = ArmJointControl(settings.gains, torque_limits, dt)
+        self._filters = [FirstOrderLag(settings.camera_filter_tau_s, dt) for _ in range(3)]
+        self._rng = np.random.default_rng(seed)
+        self._primed = False
+        self.scheduler: ArmScheduler | None = None
+        self.plan: ArmPlan | None = None
+        self._last: ArmCommand | None = None
+
+    # -- the camera ------------------------------------------------------------------------
+    def observe(self, camera_pos: FloatArray) -> FloatArray:
+        """Low-pass filter (and optional noise) on the transform sensor; call every step."""
+        noisy = camera_pos + self._rng.normal(0.0, self.settings.camera_noise_m, 3) * (
+            self.settings.camera_noise_m > 0
+        )
+        if not self._primed:
+            for f, v in zip(self._filters, noisy, strict=True):
+                f.reset(float(v))
+            self._primed = True
+        return np.array([f.step(float(v)) for f, v in zip(self._filters, noisy, strict=True)])
+
+    @property
+    def sample_estimate(self) -> FloatArray:
+        """The filtered sample position in the arm-base frame [m]."""
+        return np.array([f.value for f in self._filters])
+
+    # -- planning --------------------------------------------------------------------------
+    def make_plan(self, up: FloatArray) -> ArmPlan:
+        """Waypoints from the sample estimate and their IK; ArmPlanError if any is unreachable."""
+        s = self.settings
+        p = self.sample_estimate
+        down = pointing_down(up, p)
+        above = ArmPose(_xyz(p + s.above_sample_m * up), down)
+        at = ArmPose(_xyz(p), down)
+        task = (s.home, s.undock, above, at, s.approach_storage, s.storage, s.pre_home)
+        names = (
+            "home",
+            "undock",
+            "above sample",
+            "at sample",
+            "approach storage",
+            "storage",
+            "pre-home",
+        )
+        seed = np.asarray(s.home_seed_rad, dtype=np.float64)
+        joints = np.zeros((7, 6))
+        times = []
+        for k, (pose, name) in enumerate(zip(task, names, strict=True)):
+            weight = s.grasp_orientation_weight if k in (2, 3) else 1.0
+            if k == 2:
+                seed = np.asarray(s.grasp_seed_rad, dtype=np.float64).copy()
+                seed[0] = math.atan2(p[1], p[0])
+            t0 = time.perf_counter()
+            result = self.kin.solve(
+                np.asarray(pose.pos), np.asarray(pose.quat), seed, orientation_weight=weight
+            )
+            times.append(time.perf_counter() - t0)
+            if not result.converged:
+                raise ArmPlanError(
+                    f"sample out of reach: waypoint {k + 1} ({name}): {result.reason}"
+                )
+            joints[k] = result.q
+            seed = result.q
+        return ArmPlan(task, joints, tuple(times))
+
+    def start(self, t: float, q_now: FloatArray, up: FloatArray) -> None:
+        """Plan and begin the scheduler at the home mode (raises ArmPlanError)."""
+        self.plan = self.make_plan(up)
+        self.scheduler = ArmScheduler(self.settings.scheduler, self.plan.joints)
+        self.control.reset()
+        self._last = self.scheduler.start(t, q_now)
+
+    def step(self, t: float, sense: ArmReading) -> ArmStep:
+        """One control step of the arm phase."""
+        assert self.scheduler is not None
+        cmd = self.scheduler.step(t, sense.q, grasped=sense.grasped, released=sense.stored)
+        self._last = cmd
+        tau = self.control.torques(cmd.q_cmd, cmd.qd_cmd, sense.q, sense.qd, sense.bias)
+        s = self.settings
+        engage = cmd.want_grasp and not sense.grasped and sense.ee_to_sample_m <= s.grasp_distance_m
+        release = (
+            cmd.want_release
+            and sense.grasped
+            and not sense.stored
+            and sense.sample_to_storage_m <= s.release_distance_m
+        )
+        return ArmStep(tau, cmd, engage, release)
+
+    def hold(self, sense: ArmReading, q_hold: FloatArray) -> FloatArray:
+        """Torques that hold the arm at ``q_hold`` (outside the arm phase)."""
+        zero = np.zeros(6)
+        return self.control.torques(q_hold, zero, sense.q, sense.qd, sense.bias)

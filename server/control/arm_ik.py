@@ -1,0 +1,602 @@
+"""Forward and inverse kinematics of the sample arm (the one module that imports Pinocchio).
+
+The model comes from the arm's MJCF text (``server.sim.arm_model.arm_mjcf_xml``), so these
+kinematics and the MuJoCo arm are the same file. Every pose is the end-effector frame
+(``arm_ee_site``) in the arm-base (= mount) frame: position [m] and quaternion w-x-y-z
+(docs/conventions.md); Pinocchio's x-y-z-w order never leaves this module.
+
+Inverse kinematics is damped least squares on the frame Jacobian (``LOCAL_WORLD_ALIGNED``:
+linear and angular velocity in arm-base axes). The errors are the position difference and
+the orientation error ``log3(R_target · Rᵀ)``, both in arm-base axes; each iterate is
+clamped into the joint limits. With ``orientation_weight`` below 1 the position is the
+primary task and the orientation is pursued only in the position task's null space, so the
+position is met exactly even where the orientation cannot be (a sphere grasp: "pointing
+down, as close as possible").
+
+Redundancy (position-only targets, and the wrist singularity at q5 = 0 where q2, q3, q4, q6
+are parallel) is resolved toward the seed by a null-space pull: the answer is the solution
+nearest the seed, so a chain of waypoints solved each from the previous one stays smooth.
+
+Starts: the caller's seed first (so consecutive waypoints stay on one branch), then closed-
+form guesses for this arm's layout (q1 toward or away from the target × elbow up or down,
+wrist from a Y-Z-Y Euler split), then reproducible pseudo-random seeds.
+
+An :class:`ArmKinematics` owns one Pinocchio ``Data`` buffer: use one instance per thread.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+_LAYOUT = ("JointModelRZ", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRZ")
+"""Joint types q1 … q5 of the arm layout the closed-form starts assume (q6 is RY)."""
+_MAX_STEP_RAD = 0.5
+"""Largest change of any joint in one iteration [rad] (keeps far-off starts tame)."""
+_SECONDARY_DAMPING = 0.05
+_MAX_SECONDARY_STEP_RAD = 0.1
+"""Damping λ and per-iteration cap [rad] of the orientation step under position priority."""
+_POSTURE_GAIN = 0.5
+_POSTURE_TOL_RAD = 1e-4
+_NULL_RCOND = 1e-4
+"""Null-space pull toward the seed: gain per iteration, settled below this step [rad], and
+the relative singular value under which a task direction counts as lost (the wrist at
+q5 = 0)."""
+_STALL_ROT_RAD = 1e-6
+"""With position priority the orientation is as good as it gets once an iteration improves
+it by less than this [rad]."""
+_STALL_ITERATIONS = 30
+_PROGRESS = 1e-3
+"""An attempt is abandoned after this many iterations without shrinking its error by 0.1 %."""
+_RANDOM_SEED = 20240601
+"""Seed of the restarts' generator: the same call gives the same answer."""
+
+
+def _vec(value: ArrayLike, n: int, what: str) -> FloatArray:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (n,):
+        raise ValueError(f"{what} needs {n} values, got shape {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def quat_xyzw_to_wxyz(q: ArrayLike) -> FloatArray:
+    """Pinocchio/Eigen order (x, y, z, w) → ours and MuJoCo's (w, x, y, z)."""
+    x, y, z, w = _vec(q, 4, "quaternion")
+    return np.array([w, x, y, z])
+
+
+def quat_wxyz_to_xyzw(q: ArrayLike) -> FloatArray:
+    """Ours and MuJoCo's order (w, x, y, z) → Pinocchio/Eigen order (x, y, z, w)."""
+    w, x, y, z = _vec(q, 4, "quaternion")
+    return np.array([x, y, z, w])
+
+
+def rotation_from_wxyz(q: ArrayLike) -> FloatArray:
+    """Rotation matrix (3, 3) of a w-x-y-z quaternion (normalised first)."""
+    quat = _vec(q, 4, "quaternion")
+    norm = float(np.linalg.norm(quat))
+    if norm < 1e-9:
+        raise ValueError("quaternion must not be zero")
+    r = pin.Quaternion(quat_wxyz_to_xyzw(quat / norm)).toRotationMatrix()
+    return np.array(r, dtype=np.float64)
+
+
+def wxyz_from_rotation(r: ArrayLike) -> FloatArray:
+    """Unit quaternion w-x-y-z (w ≥ 0) of a rotation matrix."""
+    mat = np.asarray(r, dtype=np.float64).reshape(3, 3)
+    quat = quat_xyzw_to_wxyz(np.asarray(pin.Quaternion(mat).coeffs(), dtype=np.float64))
+    quat /= np.linalg.norm(quat)
+    return -quat if quat[0] < 0.0 else quat
+
+
+def rotation_angle(r_a: ArrayLike, r_b: ArrayLike) -> float:
+    """Angle of the rotation between two rotation matrices [rad]."""
+    a = np.asarray(r_a, dtype=np.float64).reshape(3, 3)
+    b = np.asarray(r_b, dtype=np.float64).reshape(3, 3)
+    return float(np.linalg.norm(pin.log3(a @ b.T)))
+
+
+def _rot_y(a: float) -> FloatArray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def _rot_z(a: float) -> FloatArray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def _limit_step(dq: FloatArray, limit: float) -> FloatArray:
+    """``dq`` scaled down so that no joint moves more than ``limit`` [rad]."""
+    biggest = float(np.max(np.abs(dq)))
+    return dq * (limit / biggest) if biggest > limit else dq
+
+
+def _dls(jac: FloatArray, err: FloatArray, damping: float) -> FloatArray:
+    """Damped least-squares step Jᵀ (J Jᵀ + λ² I)⁻¹ e."""
+    gram = jac @ jac.T + (damping * damping) * np.eye(jac.shape[0])
+    step: FloatArray = jac.T @ np.linalg.solve(gram, err)
+    return step
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """Outcome of :meth:`ArmKinematics.solve`.
+
+    Attributes:
+        q: joint angles [rad], within the limits (the closest attempt when not converged).
+        converged: the tolerances were met (position only, when ``orientation_weight`` < 1).
+        position_error_m: distance from the end effector to the target [m].
+        orientation_error_rad: rotation angle between the end effector and the target
+            orientation [rad]; NaN when no orientation was given.
+        iterations: iterations run over all attempts (0 when the reach check refused).
+        reason: why it did not converge; None when it did.
+    """
+
+    q: FloatArray
+    converged: bool
+    position_error_m: float
+    orientation_error_rad: float
+    iterations: int
+    reason: str | None
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Lengths of the Z-Y-Y-Y-Z-Y arm (links along their x axes) [m]."""
+
+    shoulder_x: float
+    shoulder_z: float
+    upper: float
+    fore: float
+    wrist1: float
+    wrist2: float
+    tool: float
+
+
+class ArmKinematics:
+    """Kinematics of the arm between its base (mount) frame and one end-effector frame."""
+
+    def __init__(self, model: Any, ee_frame: str) -> None:
+        """Wrap a Pinocchio ``Model`` whose world frame is the arm-base frame."""
+        if not model.existFrame(ee_frame):
+            raise ValueError(f"frame {ee_frame!r} is not in the arm model")
+        self._model: Any = model
+        self._data: Any = model.createData()
+        self._fid: int = int(model.getFrameId(ee_frame))
+        self.ee_frame = ee_frame
+        self.nq: int = int(model.nq)
+        """Number of joints."""
+        self.lower: FloatArray = np.array(model.lowerPositionLimit, dtype=np.float64)
+        """Lower joint limits [rad]."""
+        self.upper: FloatArray = np.array(model.upperPositionLimit, dtype=np.float64)
+        """Upper joint limits [rad]."""
+        self.lower.flags.writeable = False
+        self.upper.flags.writeable = False
+        self.joint_names: tuple[str, ...] = tuple(str(n) for n in list(model.names)[1:])
+        self._layout = self._find_layout()
+        self.reach_m: float = self._reach_bound()
+        """Largest distance from the shoulder (q2's axis point) to the end effector [m]."""
+
+    @classmethod
+    def from_mjcf_xml(cls, xml: str, ee_frame: str = "arm_ee_site") -> ArmKinematics:
+        """Load the arm from MJCF text (the arm-only model, in radians)."""
+        fd, path = tempfile.mkstemp(suffix=".xml", prefix="arm_")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(xml)
+            model = pin.buildModelFromMJCF(path)
+        finally:
+            os.unlink(path)
+        return cls(model, ee_frame)
+
+    # --- layout and reach ------------------------------------------------------------------
+
+    def _find_layout(self) -> _Layout | None:
+        """The arm's lengths when it has the expected layout, else None (no closed-form starts)."""
+        model = self._model
+        frame = model.frames[self._fid]
+        types = tuple(str(model.joints[j].shortname()) for j in range(1, model.njoints))
+        if (
+            self.nq != 6
+            or types[:5] != _LAYOUT
+            or types[5] != "JointModelRY"
+            or int(frame.parentJoint) != 6
+        ):
+            return None
+        places = [model.jointPlacements[j] for j in range(1, 7)] + [frame.placement]
+        offsets = [np.asarray(p.translation, dtype=np.float64) for p in places]
+        identity = all(np.allclose(p.rotation, np.eye(3), atol=1e-9) for p in places)
+        along_x = all(abs(o[1]) < 1e-9 and abs(o[2]) < 1e-9 for o in offsets[2:])
+        base_ok = np.allclose(offsets[0], 0.0, atol=1e-9) and abs(offsets[1][1]) < 1e-9
+        if not (identity and along_x and base_ok):
+            return None
+        return _Layout(
+            shoulder_x=float(offsets[1][0]),
+            shoulder_z=float(offsets[1][2]),
+            upper=float(offsets[2][0]),
+            fore=float(offsets[3][0]),
+            wrist1=float(offsets[4][0]),
+            wrist2=float(offsets[5][0]),
+            tool=float(offsets[6][0]),
+        )
+
+    def _reach_bound(self) -> float:
+        lay = self._layout
+        if lay is None:
+            return math.inf
+        return abs(lay.upper) + abs(lay.fore) + abs(lay.wrist1) + abs(lay.wrist2) + abs(lay.tool)
+
+    def distance_from_shoulder(self, target_pos: ArrayLike) -> float:
+        """Distance from ``target_pos`` [m] to the nearest place the shoulder can be [m].
+
+        The shoulder (q2's axis point) sweeps a circle about q1's axis (z through the
+        origin); 0 when the arm does not have the expected layout.
+        """
+        p = _vec(target_pos, 3, "target_pos")
+        lay = self._layout
+        if lay is None:
+            return 0.0
+        return math.hypot(math.hypot(p[0], p[1]) - abs(lay.shoulder_x), p[2] - lay.shoulder_z)
+
+    def reach_problem(self, target_pos: ArrayLike) -> str | None:
+        """A message when ``target_pos`` is beyond the arm's reach, None when it may be reached."""
+        d = self.distance_from_shoulder(target_pos)
+        if d > self.reach_m + 1e-9:
+            return (
+                f"target {d:.2f} m from the shoulder, beyond the arm's reach of "
+                f"{self.reach_m:.2f} m"
+            )
+        return None
+
+    # --- forward kinematics ----------------------------------------------------------------
+
+    def _check_q(self, q: ArrayLike) -> FloatArray:
+        return _vec(q, self.nq, "q")
+
+    def _pose(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        pin.framesForwardKinematics(self._model, self._data, q)
+        pose = self._data.oMf[self._fid]
+        return (
+            np.array(pose.translation, dtype=np.float64),
+            np.array(pose.rotation, dtype=np.float64),
+        )
+
+    def fk_matrix(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """End-effector position [m] (3,) and rotation matrix (3, 3) in the arm-base frame."""
+        return self._pose(self._check_q(q))
+
+    def fk(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """End-effector position [m] (3,) and quaternion w-x-y-z (4,) in the arm-base frame."""
+        pos, rot = self.fk_matrix(q)
+        return pos, wxyz_from_rotation(rot)
+
+    def _pose_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        pin.computeJointJacobians(self._model, self._data, q)
+        pin.updateFramePlacement(self._model, self._data, self._fid)
+        jac = pin.getFrameJacobian(
+            self._model, self._data, self._fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        pose = self._data.oMf[self._fid]
+        return (
+            np.array(pose.translation, dtype=np.float64),
+            np.array(pose.rotation, dtype=np.float64),
+            np.array(jac, dtype=np.float64),
+        )
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """6 × nq Jacobian: rows 0–2 linear [m/rad], 3–5 angular [rad/rad], arm-base axes."""
+        return self._pose_jacobian(self._check_q(q))[2]
+
+    def within_limits(self, q: ArrayLike, tol: float = 1e-9) -> bool:
+        """True when every joint of ``q`` [rad] is inside its limits (± ``tol``)."""
+        arr = self._check_q(q)
+        return bool(np.all(arr >= self.lower - tol) and np.all(arr <= self.upper + tol))
+
+    # --- closed-form starts ----------------------------------------------------------------
+
+    def _planar(
+        self, lay: _Layout, q1: float, wrist: FloatArray, fore: float, elbow: float
+    ) -> tuple[float, float]:
+        """q2, q3 that put the end of a two-link chain (upper, ``fore``) at ``wrist`` [m]."""
+        c, s = math.cos(q1), math.sin(q1)
+        r = c * wrist[0] + s * wrist[1] - lay.shoulder_x
+        h = wrist[2] - lay.shoulder_z
+        cos3 = (r * r + h * h - lay.upper**2 - fore**2) / (2.0 * lay.upper * fore)
+        phi = elbow * math.acos(min(1.0, max(-1.0, cos3)))
+        alpha = math.atan2(h, r) - math.atan2(
+            fore * math.sin(phi), lay.upper + fore * math.cos(phi)
+        )
+        return -alpha, -phi  # elevation up is negative q (positive q tips the link down)
+
+    def _guesses(self, p_t: FloatArray, r_t: FloatArray | None) -> list[FloatArray]:
+        """Closed-form approximate solutions (wrist offsets handled by two fixed-point passes)."""
+        lay = self._layout
+        if lay is None:
+            return []
+        out: list[FloatArray] = []
+        az = math.atan2(p_t[1], p_t[0])
+        for q1 in (az, _wrap(az + math.pi)):
+            for elbow in (1.0, -1.0):
+                if r_t is None:
+                    fore = lay.fore + lay.wrist1 + lay.wrist2 + lay.tool
+                    q2, q3 = self._planar(lay, q1, p_t, fore, elbow)
+                    out.append(np.array([q1, q2, q3, 0.0, 0.0, 0.0]))
+                    continue
+                # Wrist point q4 first guessed with the wrist straight along the tool axis.
+                wrist = p_t - (lay.wrist1 + lay.wrist2 + lay.tool) * r_t[:, 0]
+                q = np.zeros(6)
+                for _ in range(3):
+                    q2, q3 = self._planar(lay, q1, wrist, lay.fore, elbow)
+                    # Ry(q4) Rz(q5) Ry(q6) = Ry(-(q2+q3)) Rz(-q1) R_target
+                    m = _rot_y(-(q2 + q3)) @ _rot_z(-q1) @ r_t
+                    q5 = math.atan2(math.hypot(m[0, 1], m[2, 1]), m[1, 1])
+                    if math.sin(q5) > 1e-3:  # else gimbal lock: q4, q6 axes parallel
+                        q4 = math.atan2(m[2, 1], -m[0, 1])
+                        q6 = math.atan2(m[1, 2], m[1, 0])
+                    else:  # q5 ≈ 0: only q4 + q6 matters; share it
+                        q4 = q6 = 0.5 * math.atan2(m[0, 2], m[0, 0])
+                    q = np.array([q1, q2, q3, q4, q5, q6])
+                    r4 = _rot_z(q1) @ _rot_y(q2 + q3 + q4)
+                    r5 = r4 @ _rot_z(q5)
+                    wrist = p_t - lay.tool * r_t[:, 0] - lay.wrist2 * r5[:, 0]
+                    wrist = wrist - lay.wrist1 * r4[:, 0]
+                out.append(q)
+                # The same wrist with q5 on the other side (q4 + π, −q5, q6 + π).
+                out.append(q + np.array([0.0, 0.0, 0.0, math.pi, -2.0 * q[4], math.pi]))
+        return out
+
+    def _into_limits(self, q: FloatArray) -> FloatArray:
+        """``q`` with each angle moved by whole turns into its limits where it fits."""
+        out = np.empty_like(q)
+        for i, v in enumerate(q):
+            lo, hi = self.lower[i], self.upper[i]
+            inside = [c for c in (v + 2 * math.pi * k for k in (0, -1, 1, -2, 2)) if lo <= c <= hi]
+            out[i] = inside[0] if inside else _wrap(v)
+        return out
+
+    # --- inverse kinematics ----------------------------------------------------------------
+
+    def solve(
+        self,
+        target_pos: ArrayLike,
+        target_quat_wxyz: ArrayLike | None,
+        q_seed: ArrayLike,
+        *,
+        orientation_weight: float = 1.0,
+        tol_pos_m: float = 1e-4,
+        tol_rot_rad: float = 1e-3,
+        max_iter: int = 200,
+        damping: float = 1e-3,
+        closed_form_starts: bool = True,
+        restarts: int = 4,
+    ) -> IkResult:
+        """Joint angles that put the end effector at a target pose in the arm-base frame.
+
+        Args:
+            target_pos: end-effector position [m].
+            target_quat_wxyz: end-effector orientation (w-x-y-z), or None for position only.
+            q_seed: starting joint angles [rad] (clamped into the limits); tried first.
+            orientation_weight: ≥ 1: the full pose is required and converged means both
+                tolerances are met (orientation rows scaled by the weight [m/rad]).
+                In (0, 1): the position comes first and alone decides convergence; the
+                orientation ends as close to the target as that position allows (Gauss-
+                Newton in the position task's null space; the value below 1 does not change
+                the answer). 0: the orientation is ignored (still reported).
+            tol_pos_m: position tolerance [m].
+            tol_rot_rad: orientation tolerance [rad].
+            max_iter: iteration budget of each attempt.
+            damping: λ of the damped least squares [m]; small gives near-Newton steps.
+            closed_form_starts: when the attempt from ``q_seed`` fails, try the closed-form
+                guesses (q1 toward / away from the target × elbow up / down × wrist flip).
+            restarts: pseudo-random (reproducible) starts within the limits, tried after
+                the seed and the closed-form guesses have failed.
+
+        Returns:
+            An :class:`IkResult`. A target beyond the reach is refused before iterating;
+            when no attempt converges, the attempt that came closest is returned.
+        """
+        p_t = _vec(target_pos, 3, "target_pos")
+        r_req = None if target_quat_wxyz is None else rotation_from_wxyz(target_quat_wxyz)
+        q0 = np.clip(self._check_q(q_seed), self.lower, self.upper)
+        if not (math.isfinite(orientation_weight) and orientation_weight >= 0.0):
+            raise ValueError(
+                f"orientation_weight must be finite and >= 0, got {orientation_weight}"
+            )
+        if r_req is None or orientation_weight == 0.0:
+            mode, r_t = "position", None
+        else:
+            mode, r_t = ("pose" if orientation_weight >= 1.0 else "prioritised"), r_req
+
+        problem = self.reach_problem(p_t)
+        if problem is not None:
+            return self._result(q0, p_t, r_req, False, 0, problem)
+
+        rng = np.random.default_rng(_RANDOM_SEED)
+        starts = [q0]
+        if closed_form_starts:
+            guesses = [self._into_limits(g) for g in self._guesses(p_t, r_t)]
+            # Guesses that fit the limits first: a clamped one starts off its own solution.
+            fits = [
+                bool(np.all(np.abs(np.clip(g, self.lower, self.upper) - g) < 1e-9)) for g in guesses
+            ]
+            starts += [g for g, ok in zip(guesses, fits, strict=True) if ok]
+            starts += [
+                np.clip(g, self.lower, self.upper)
+                for g, ok in zip(guesses, fits, strict=True)
+                if not ok
+            ]
+        starts += [rng.uniform(self.lower, self.upper) for _ in range(max(0, restarts))]
+        best: IkResult | None = None
+        total = 0
+        attempts = 0
+        for start in starts:
+            attempts += 1
+            res = self._descend(
+                p_t,
+                r_t,
+                start,
+                q0,
+                mode,
+                orientation_weight,
+                tol_pos_m,
+                tol_rot_rad,
+                max_iter,
+                damping,
+            )
+            total += res.iterations
+            if res.converged:
+                best = res
+                break
+            if best is None or self._badness(res, mode) < self._badness(best, mode):
+                best = res
+        assert best is not None
+        reason = best.reason
+        if reason is not None and attempts > 1:
+            reason += f" (closest of {attempts} starts)"
+        return self._result(best.q, p_t, r_req, best.converged, total, reason)
+
+    def _result(
+        self,
+        q: FloatArray,
+        p_t: FloatArray,
+        r_req: FloatArray | None,
+        converged: bool,
+        iterations: int,
+        reason: str | None,
+    ) -> IkResult:
+        pos, rot = self._pose(q)
+        e_rot = math.nan if r_req is None else rotation_angle(r_req, rot)
+        return IkResult(
+            q.copy(), converged, float(np.linalg.norm(p_t - pos)), e_rot, iterations, reason
+        )
+
+    @staticmethod
+    def _badness(res: IkResult, mode: str) -> float:
+        if mode == "pose":
+            return res.position_error_m + res.orientation_error_rad
+        return res.position_error_m
+
+    def _descend(
+        self,
+        p_t: FloatArray,
+        r_t: FloatArray | None,
+        q0: FloatArray,
+        q_ref: FloatArray,
+        mode: str,
+        weight: float,
+        tol_pos_m: float,
+        tol_rot_rad: float,
+        max_iter: int,
+        damping: float,
+    ) -> IkResult:
+        """One damped least-squares descent from ``q0`` (see :meth:`solve`).
+
+        Redundancy (position-only targets, and the wrist at q5 = 0 where q2, q3, q4 and q6
+        are parallel) is resolved toward ``q_ref``: a null-space step pulls the joints
+        toward it, and convergence waits until that pull has died out, so the answer is the
+        solution nearest the caller's seed rather than wherever the steps drifted.
+
+        Under position priority ("prioritised") a descent that stops making progress with
+        the position still off (near the edge of the workspace the orientation step's
+        second-order effect keeps pulling the position back) finishes with position-only
+        steps from where it got to: the position is then met and the orientation stays
+        close to the best it reached.
+        """
+        q = q0.copy()
+        e_rot = np.zeros(3)
+        e_pos_n = e_rot_n = prev_rot = math.nan
+        best_err, since_best = math.inf, 0
+        posture_blocked = False
+        phase = mode
+        it = 0
+        for it in range(max_iter + 1):
+            pos, rot, jac = self._pose_jacobian(q)
+            e_pos = p_t - pos
+            e_pos_n = float(np.linalg.norm(e_pos))
+            if r_t is not None:
+                e_rot = np.asarray(pin.log3(r_t @ rot.T), dtype=np.float64)
+                prev_rot, e_rot_n = e_rot_n, float(np.linalg.norm(e_rot))
+            jp, jo = jac[:3], jac[3:]
+            task = jp if phase == "position" else jac  # polish: keep the orientation it has
+            null = np.eye(self.nq) - np.linalg.pinv(task, rcond=_NULL_RCOND) @ task
+            posture = null @ (q_ref - q)
+            settled = posture_blocked or float(np.linalg.norm(posture)) < _POSTURE_TOL_RAD
+            pos_ok = e_pos_n < tol_pos_m
+            if (
+                pos_ok
+                and settled
+                and (
+                    phase in ("position", "polish")
+                    or e_rot_n < tol_rot_rad
+                    or (phase == "prioritised" and prev_rot - e_rot_n < _STALL_ROT_RAD)
+                )
+            ):
+                return IkResult(q, True, e_pos_n, e_rot_n, it, None)
+            err = e_pos_n
+            if phase == "pose":
+                err += weight * e_rot_n
+            elif phase == "prioritised":
+                err += e_rot_n
+            if err < (1.0 - _PROGRESS) * best_err:
+                best_err, since_best = err, 0
+            else:
+                since_best += 1
+            if it == max_iter:
+                break
+            if since_best >= _STALL_ITERATIONS:
+                if pos_ok and (phase in ("position", "polish") or e_rot_n < tol_rot_rad):
+                    return IkResult(q, True, e_pos_n, e_rot_n, it, None)  # posture still moving
+                if phase != "prioritised":
+                    break
+                phase, best_err, since_best = "polish", math.inf, 0
+            if phase in ("position", "polish"):
+                dq = _dls(jp, e_pos, damping)
+            elif phase == "pose":
+                dq = _dls(
+                    np.vstack([jp, weight * jo]), np.concatenate([e_pos, weight * e_rot]), damping
+                )
+            else:  # position first, orientation in the position task's null space
+                dq1 = _limit_step(_dls(jp, e_pos, damping), _MAX_STEP_RAD)
+                null_p = np.eye(self.nq) - np.linalg.pinv(jp, rcond=1e-6) @ jp
+                # The secondary step is damped more and capped on its own: where the
+                # orientation cannot be met it would otherwise grow large and dwarf the
+                # position step under the common cap.
+                dq2 = _dls(jo @ null_p, e_rot - jo @ dq1, max(damping, _SECONDARY_DAMPING))
+                dq = dq1 + _limit_step(dq2, _MAX_SECONDARY_STEP_RAD)
+            step = _limit_step(dq, _MAX_STEP_RAD)
+            with_posture = q + step + _limit_step(_POSTURE_GAIN * posture, _MAX_SECONDARY_STEP_RAD)
+            # The pull toward the seed only where it keeps every joint inside its limits: a
+            # clamped pull is no longer a null-space motion and would fight the task.
+            inside = bool(np.all(with_posture >= self.lower) and np.all(with_posture <= self.upper))
+            posture_blocked = not inside
+            q = with_posture if inside else np.clip(q + step, self.lower, self.upper)
+
+        parts = [f"position error {e_pos_n:.3g} m"]
+        if r_t is not None:
+            parts.append(f"orientation error {e_rot_n:.3g} rad")
+        stop = "no progress" if since_best >= _STALL_ITERATIONS else "the iteration budget"
+        reason = f"did not converge: {', '.join(parts)} after {it} iterations ({stop})"
+        at_limit = [
+            name
+            for name, v, lo, hi in zip(self.joint_names, q, self.lower, self.upper, strict=True)
+            if v <= lo + 1e-9 or v >= hi - 1e-9
+        ]
+        if at_limit:
+            reason += f", at the limit of {', '.join(at_limit)}"
+        return IkResult(q, False, e_pos_n, e_rot_n, it, reason)

@@ -1,0 +1,74 @@
+"""The whole simulated world as one MjSpec: terrain, rover, arm, storage bin and sample."""
+
+from __future__ import annotations
+
+import mujoco
+
+from server.sim import names
+from server.sim.arm_model import ARM_NAMES, ArmGeometry, attach_arm
+from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
+from server.sim.rover_model import add_rover
+from server.sim.sample_model import (
+    SampleConfig,
+    add_camera_sensor,
+    add_grasp_welds,
+    add_sample,
+    add_storage,
+)
+from server.sim.terrain import HeightGrid, add_height_field
+
+TERRAIN_CONAFFINITY = 2
+MARS_SOIL_RGBA = (0.72, 0.42, 0.26, 1.0)
+"""Martian regolith, a dusty orange-brown."""
+
+
+def _add_sky_and_sun(spec: mujoco.MjSpec) -> None:
+    """A butterscotch Martian sky and a low sun, for rendered views (no effect on physics)."""
+    sky = spec.add_texture()
+    sky.name = "mars_sky"
+    sky.type = mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1 = [0.85, 0.68, 0.50]
+    sky.rgb2 = [0.35, 0.22, 0.15]
+    sky.width = 256
+    sky.height = 256
+    sun = spec.worldbody.add_light()
+    sun.name = "sun"
+    sun.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    sun.dir = [0.4, 0.3, -0.85]
+    sun.diffuse = [0.9, 0.85, 0.8]
+    sun.castshadow = True
+    spec.visual.headlight.ambient = [0.35, 0.32, 0.30]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+
+
+def build_world_spec(
+    grid: HeightGrid,
+    geo: RoverGeometry,
+    dyn: RoverDynamics,
+    physics: PhysicsConfig,
+    arm: ArmGeometry,
+    sample: SampleConfig,
+) -> mujoco.MjSpec:
+    """MjSpec of the terrain height field, the rover with its arm and bin, and the sample."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    spec.modelname = "rovertwin"
+    spec.option.timestep = physics.timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    _, geom = add_height_field(spec, grid, name=names.TERRAIN)
+    geom.contype = 1
+    geom.conaffinity = TERRAIN_CONAFFINITY
+    geom.friction = [dyn.friction, 0.005, 0.0001]
+    geom.rgba = list(MARS_SOIL_RGBA)
+    _add_sky_and_sun(spec)
+    chassis = add_rover(spec, geo, dyn, pos=(grid.x0 + 1.0, grid.y0 + 1.0, grid.z_max + 2.0))
+    attach_arm(spec, chassis, geo.arm_mount_m, (1.0, 0.0, 0.0, 0.0), arm)
+    add_storage(chassis, geo.storage_m, sample.radius_m)
+    add_sample(spec, sample)
+    add_grasp_welds(spec, ARM_NAMES.bodies[-1])
+    add_camera_sensor(spec, ARM_NAMES.mount)
+    return spec
