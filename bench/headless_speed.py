@@ -1,9 +1,12 @@
-"""Headless speed: real-time factor of whole missions and the control loop's overhead.
+"""Headless speed: real-time factor of the missions and the control loop's overhead.
 
-Runs path 1 and path 2 through the full twin loop (sense → control → gate → record →
-physics), then replays the same torques through the physics alone (``RoverSim.actuate`` +
-``RoverSim.advance``, i.e. ``mj_step`` with the model's contact-set refresh) from the same
-settled start. Prints each figure as a ratio measured in this one run.
+For each case (the path-1 and path-2 drives alone, and the whole path-1 mission with the
+arm phase), runs the full twin loop (sense → control → gate → record → physics), then replays
+the recorded motor torques through the physics alone (``RoverSim.actuate`` +
+``RoverSim.advance``, i.e. ``mj_step`` with the model's contact-set refresh and the same
+parking-brake setting per step) from the same settled start. The two are run alternately,
+best of ``--repeats`` each, and printed as ratios measured in this one run. The replay does
+not switch the grasp welds, so its arm phase is physics of the same cost, not the same motion.
 
     python -m bench.headless_speed
 """
@@ -11,42 +14,51 @@ settled start. Prints each figure as a ratio measured in this one run.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
+from numpy.typing import NDArray
 
 from server.runner import run_headless
-from server.scenario import load_scenario
+from server.scenario import Scenario, load_scenario
+from server.sim.names import CORNERS, WHEELS
+from server.telemetry import PHASES
 from server.twin import Twin
 
+TORQUE_COLUMNS = (
+    [f"tau_drive_{w}" for w in WHEELS]
+    + [f"tau_steer_{c}" for c in CORNERS]
+    + [f"tau_q{k}" for k in range(1, 7)]
+)
+DRIVING = PHASES.index("driving")
 
-def replay_physics(scenario_name: str, torques: np.ndarray) -> float:
+
+def replay_physics(
+    scenario: Scenario, torques: NDArray[np.float64], parked: NDArray[np.bool_]
+) -> float:
     """Wall time [s] of stepping the physics alone with recorded torques (one row a period)."""
-    twin = Twin(load_scenario(scenario_name))
-    sim = twin.sim
+    sim = Twin(scenario).sim
     t0 = time.perf_counter()
-    for row in torques:
+    for row, park in zip(torques, parked, strict=True):
+        sim.set_parked(bool(park))
         sim.actuate(row)
         sim.advance()
     return time.perf_counter() - t0
 
 
-def measure(scenario_name: str, repeats: int) -> dict[str, float]:
-    """Full-loop and physics-only figures of one headless mission (best of ``repeats``).
-
-    The two are run alternately so that a busy moment on the machine hits both alike.
-    """
+def measure(scenario: Scenario, repeats: int) -> dict[str, float]:
+    """Full-loop and physics-only figures of one headless mission (best of ``repeats``)."""
     full, bare = [], []
     sim_s = 0.0
     for _ in range(repeats):
-        twin = Twin(load_scenario(scenario_name))
+        twin = Twin(scenario)
         result = run_headless(twin)
         sim_s = result.sim_time_s
         full.append(result.wall_time_s)
         cols = twin.log.columns()
-        names = [f"tau_drive_{w}" for w in ("LF", "LM", "LB", "RF", "RM", "RB")]
-        names += [f"tau_steer_{c}" for c in ("LF", "RF", "LB", "RB")]
-        bare.append(replay_physics(scenario_name, np.column_stack([cols[n] for n in names])))
+        torques = np.column_stack([cols[n] for n in TORQUE_COLUMNS])
+        bare.append(replay_physics(scenario, torques, cols["phase"] != DRIVING))
     return {
         "sim_s": sim_s,
         "wall_s": min(full),
@@ -56,23 +68,32 @@ def measure(scenario_name: str, repeats: int) -> dict[str, float]:
     }
 
 
+def cases() -> dict[str, Scenario]:
+    """The benchmark cases: both drives alone, and the whole path-1 mission."""
+    p1, p2 = load_scenario("path1"), load_scenario("path2")
+    return {
+        "path1 drive": dataclasses.replace(p1, sample_xy=None),
+        "path2 drive": dataclasses.replace(p2, sample_xy=None),
+        "path1 mission": p1,
+    }
+
+
 def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenarios", nargs="*", default=["path1", "path2"])
     parser.add_argument("--repeats", type=int, default=3, help="runs per figure (best kept)")
     args = parser.parse_args()
     print(
-        f"{'scenario':<10}{'sim [s]':>9}{'wall [s]':>10}{'RTF':>8}{'physics-only [s]':>18}"
+        f"{'case':<15}{'sim [s]':>9}{'wall [s]':>10}{'RTF':>8}{'physics-only [s]':>18}"
         f"{'loop / physics':>16}"
     )
-    for name in args.scenarios:
-        m = measure(name, args.repeats)
+    for name, scenario in cases().items():
+        m = measure(scenario, args.repeats)
         print(
-            f"{name:<10}{m['sim_s']:>9.1f}{m['wall_s']:>10.2f}{m['rtf']:>8.1f}"
+            f"{name:<15}{m['sim_s']:>9.1f}{m['wall_s']:>10.2f}{m['rtf']:>8.1f}"
             f"{m['bare_wall_s']:>18.2f}{m['ratio']:>16.3f}"
         )
-    print("targets: RTF >= 20 (path 1); loop / physics <= 1.15")
+    print("targets: RTF >= 20 (path 1 drive), >= 15 (whole mission); loop / physics <= 1.15")
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ from numpy.typing import NDArray
 from server.control.arm_ik import ArmKinematics
 from server.control.arm_joint_control import ArmGains, ArmJointControl
 from server.control.arm_scheduler import ArmCommand, ArmScheduler, ArmSchedulerConfig
-from server.control.lag_filter import FirstOrderLag
 from server.sim.rover_sim import ArmReading
 
 FloatArray = NDArray[np.float64]
@@ -153,29 +152,37 @@ class ArmPhase:
         self.settings = settings
         self.dt = dt
         self.control = ArmJointControl(settings.gains, torque_limits, dt)
-        self._filters = [FirstOrderLag(settings.camera_filter_tau_s, dt) for _ in range(3)]
+        tau = settings.camera_filter_tau_s
+        self._gain = 1.0 if tau <= 0 else -math.expm1(-dt / tau)
+        self._estimate: FloatArray | None = None
         self._rng = np.random.default_rng(seed)
-        self._primed = False
         self.scheduler: ArmScheduler | None = None
         self.plan: ArmPlan | None = None
         self._last: ArmCommand | None = None
 
     # -- the camera ------------------------------------------------------------------------
     def observe(self, camera_pos: FloatArray) -> FloatArray:
-        """Low-pass filter (and optional noise) on the transform sensor; call every step."""
-        noisy = camera_pos + self._rng.normal(0.0, self.settings.camera_noise_m, 3) * (
-            self.settings.camera_noise_m > 0
-        )
-        if not self._primed:
-            for f, v in zip(self._filters, noisy, strict=True):
-                f.reset(float(v))
-            self._primed = True
-        return np.array([f.step(float(v)) for f, v in zip(self._filters, noisy, strict=True)])
+        """Low-pass filter (and optional noise) on the transform sensor; call every step.
+
+        A first-order lag per axis, y ← y + a (u − y) with a = 1 − exp(−dt/τ) (τ = 0.02 s, the
+        seed's), started at the first reading.
+        """
+        u = camera_pos
+        noise = self.settings.camera_noise_m
+        if noise > 0:
+            u = u + self._rng.normal(0.0, noise, 3)
+        if self._estimate is None:
+            self._estimate = np.array(u, dtype=np.float64)
+        else:
+            self._estimate += self._gain * (u - self._estimate)
+        return self._estimate
 
     @property
     def sample_estimate(self) -> FloatArray:
-        """The filtered sample position in the arm-base frame [m]."""
-        return np.array([f.value for f in self._filters])
+        """The filtered sample position in the arm-base frame [m] (a copy)."""
+        if self._estimate is None:
+            raise RuntimeError("the camera has not been read yet")
+        return self._estimate.copy()
 
     # -- planning --------------------------------------------------------------------------
     def make_plan(self, up: FloatArray) -> ArmPlan:
