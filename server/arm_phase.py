@@ -19,8 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from server.control.arm_ik import ArmKinematics
-from server.control.arm_joint_control import ArmGains, ArmJointControl
 from server.control.arm_scheduler import ArmCommand, ArmScheduler, ArmSchedulerConfig
+from server.control.joint_servo import ArmGains
 from server.sim.rover_sim import ArmReading
 
 FloatArray = NDArray[np.float64]
@@ -76,9 +76,8 @@ class ArmSettings:
 
 
 class ArmStep(NamedTuple):
-    """The arm phase's output for one step."""
+    """The arm phase's output for one step: the scheduler's setpoints and the grasp switches."""
 
-    tau: FloatArray
     command: ArmCommand
     engage_grasp: bool
     release_to_storage: bool
@@ -138,20 +137,14 @@ class ArmPlan:
 
 
 class ArmPhase:
-    """Camera filter, waypoint planning, scheduler and joint control of the arm."""
+    """Camera filter, waypoint planning and the scheduler of the arm (its setpoints)."""
 
     def __init__(
-        self,
-        kinematics: ArmKinematics,
-        settings: ArmSettings,
-        torque_limits: FloatArray,
-        dt: float,
-        seed: int = 0,
+        self, kinematics: ArmKinematics, settings: ArmSettings, dt: float, seed: int = 0
     ) -> None:
         self.kin = kinematics
         self.settings = settings
         self.dt = dt
-        self.control = ArmJointControl(settings.gains, torque_limits, dt)
         tau = settings.camera_filter_tau_s
         self._gain = 1.0 if tau <= 0 else -math.expm1(-dt / tau)
         self._estimate: FloatArray | None = None
@@ -227,7 +220,6 @@ class ArmPhase:
         """Plan and begin the scheduler at the home mode (raises ArmPlanError)."""
         self.plan = self.make_plan(up)
         self.scheduler = ArmScheduler(self.settings.scheduler, self.plan.joints)
-        self.control.reset()
         self._last = self.scheduler.start(t, q_now)
 
     def step(self, t: float, sense: ArmReading) -> ArmStep:
@@ -235,7 +227,6 @@ class ArmPhase:
         assert self.scheduler is not None
         cmd = self.scheduler.step(t, sense.q, grasped=sense.grasped, released=sense.stored)
         self._last = cmd
-        tau = self.control.torques(cmd.q_cmd, cmd.qd_cmd, sense.q, sense.qd, sense.bias)
         s = self.settings
         engage = cmd.want_grasp and not sense.grasped and sense.ee_to_sample_m <= s.grasp_distance_m
         release = (
@@ -244,9 +235,4 @@ class ArmPhase:
             and not sense.stored
             and sense.sample_to_storage_m <= s.release_distance_m
         )
-        return ArmStep(tau, cmd, engage, release)
-
-    def hold(self, sense: ArmReading, q_hold: FloatArray) -> FloatArray:
-        """Torques that hold the arm at ``q_hold`` (outside the arm phase)."""
-        zero = np.zeros(6)
-        return self.control.torques(q_hold, zero, sense.q, sense.qd, sense.bias)
+        return ArmStep(cmd, engage, release)

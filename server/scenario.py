@@ -16,9 +16,8 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from server.arm_phase import ArmPose, ArmSettings
-from server.control.arm_joint_control import ArmGains
 from server.control.arm_scheduler import ArmSchedulerConfig
-from server.control.drive_controller import DriveGains
+from server.control.joint_servo import ArmGains, DriveGains
 from server.control.speed_profile import SpeedProfileConfig
 from server.sim.arm_model import ArmGeometry
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry

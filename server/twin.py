@@ -21,6 +21,7 @@ from server.arm_phase import ArmPhase, ArmPlanError, ArmStep
 from server.control.arm_ik import ArmKinematics
 from server.control.arm_scheduler import MODE_OFF
 from server.control.drive_controller import DriveConfig, DriveController, DriveOutput
+from server.control.joint_servo import JointServo
 from server.mission_modes import GRASP_STATES, Mode
 from server.path_files import PathError, load_path_file
 from server.safety_gate import gate_torques
@@ -37,6 +38,10 @@ REST_YAW_RATE = 0.002
 REST_TIME_S = 1.0
 """How long the rover must stand still at the goal before the arm phase starts [s]."""
 
+N_WHEELS, N_CORNERS = 6, 4
+N_MOTORS_ROVER = N_WHEELS + N_CORNERS
+"""Motor order: drive wheels, steered corners, then the arm joints."""
+
 EDGE_MARGIN_M = 2.0
 """A path must keep this far inside the terrain's edges [m] (the rover's half length + room)."""
 
@@ -52,7 +57,7 @@ _PHASE_OF_MODE = {
 
 def drive_config(scenario: Scenario) -> DriveConfig:
     """The drive controller's settings from a scenario (geometry from the rover's)."""
-    geo, dyn, drv = scenario.rover, scenario.dynamics, scenario.drive
+    geo, drv = scenario.rover, scenario.drive
     return DriveConfig(
         L=geo.L,
         d=geo.d,
@@ -62,10 +67,16 @@ def drive_config(scenario: Scenario) -> DriveConfig:
         alpha_filter_tau_s=drv.alpha_filter_tau_s,
         speed_filter_tau_s=drv.speed_filter_tau_s,
         speed_profile=drv.profile,
-        gains=drv.gains,
-        drive_torque_limit_nm=dyn.drive_torque_limit_nm,
-        steer_torque_limit_nm=dyn.steer_torque_limit_nm,
     )
+
+
+def joint_servo(scenario: Scenario, limits: NDArray[np.float64], dt: float) -> JointServo:
+    """One PID per motor (drive wheels, corners, arm joints) with the scenario's gains."""
+    g, a = scenario.drive.gains, scenario.arm.gains
+    kp = np.r_[np.full(N_WHEELS, g.drive_kp), np.full(N_CORNERS, g.steer_kp), a.kp]
+    ki = np.r_[np.full(N_WHEELS, g.drive_ki), np.full(N_CORNERS, g.steer_ki), a.ki]
+    kd = np.r_[np.full(N_WHEELS, g.drive_kd), np.full(N_CORNERS, g.steer_kd), a.kd]
+    return JointServo(kp, ki, kd, limits, dt)
 
 
 def check_on_terrain(waypoints: NDArray[np.float64], grid: HeightGrid) -> None:
@@ -144,19 +155,19 @@ class Twin:
         self.kinematics = ArmKinematics.from_mjcf_xml(
             arm_mjcf_xml(scenario.arm_geometry), ARM_NAMES.ee_site
         )
-        self.arm = ArmPhase(
-            self.kinematics,
-            scenario.arm,
-            np.asarray(scenario.arm_geometry.torque_limit_nm),
-            self.dt,
-        )
+        self.arm = ArmPhase(self.kinematics, scenario.arm, self.dt)
         self.arm_home_q = self._solve_home()
         self.sim.arm_home_q = self.arm_home_q
         self._arm_hold = self.arm_home_q.copy()
         self._arm_step: ArmStep | None = None
+        self._zero6 = np.zeros(6)
+        self._arm_qd_cmd = self._zero6
         self._still_since: float | None = None
         self.drive_arrived = False
         self._torque_limits = self.sim.torque_limits
+        self.servo = joint_servo(scenario, self._torque_limits, self.dt)
+        n = len(self._torque_limits)
+        self._err, self._rate, self._ff = np.zeros(n), np.zeros(n), np.zeros(n)
         self.drive = DriveController(drive_config(scenario), path, self.dt)
         self.layout = FrameLayout(MISSION_COLUMNS)
         self.log = TelemetryLog(self.layout)
@@ -224,11 +235,13 @@ class Twin:
         self._drain_commands()
         s = self.sim.sense()
         a = self.sim.arm_reading()
-        self.arm.observe(a.camera_pos)
-        rover_tau = self._control(s)
-        self.sim.set_parked(self._mode is not Mode.DRIVING or self._still_since is not None)
-        arm_tau = self._arm_control(s.t, a)
-        tau, bad = gate_torques(np.concatenate([rover_tau, arm_tau]), self._torque_limits)
+        parked = self._mode is not Mode.DRIVING or self._still_since is not None
+        if parked:
+            self.arm.observe(a.camera_pos)  # the camera looks once the rover stands still
+        self._control(s)
+        self.sim.set_parked(parked)
+        self._arm_control(s.t, a)
+        tau, bad = gate_torques(self._servo_torques(s, a), self._torque_limits)
         if bad:
             self._fail("controller_error: non-finite torque command")
         self.sim.actuate(tau)
@@ -237,24 +250,23 @@ class Twin:
         self._note_warnings()
         self._snapshot = self._make_snapshot()
 
-    def _control(self, s: RoverSense) -> NDArray[np.float64]:
-        """Mission logic and the drive controller; returns the motor torques [N·m]."""
+    def _control(self, s: RoverSense) -> None:
+        """Mission logic and the drive controller: the wheels' and corners' setpoints."""
         if self._mode is Mode.DRIVING and self._still_since is not None:
-            return self._come_to_rest(s)
+            self._come_to_rest(s)
+            return
         if self._mode is Mode.DRIVING:
-            out = self.drive.step(
-                s.t - self._t0, (s.x, s.y, s.yaw), s.v, s.steer, s.steer_rate, s.omega, self._v_set
-            )
+            out = self.drive.step(s.t - self._t0, (s.x, s.y, s.yaw), s.v, self._v_set)
             self._last = out
             if out.arrived:
                 self._still_since = s.t
                 self.drive_arrived = True
             elif s.t - self._t0 > self.mission_timeout_s():
                 self._fail("timeout: the rover did not reach the end of the path in time")
-            return out.tau
-        return self.drive.hold(s.steer, s.steer_rate, s.omega)
+            return
+        self.drive.hold()
 
-    def _come_to_rest(self, s: RoverSense) -> NDArray[np.float64]:
+    def _come_to_rest(self, s: RoverSense) -> None:
         """At the goal: brake until the rover has stood still for REST_TIME_S, then the arm.
 
         The camera must see the sample from where the arm base will stay: planning while the
@@ -269,7 +281,7 @@ class Twin:
                 self._mode = Mode.DONE  # nothing to pick: the mission ends at the goal
             else:
                 self._begin_arm(s.t)
-        return self.drive.hold(s.steer, s.steer_rate, s.omega)
+        self.drive.hold()
 
     def _solve_home(self) -> NDArray[np.float64]:
         """Joint angles of the stowed (home) pose, by IK from the scenario's seed."""
@@ -291,10 +303,11 @@ class Twin:
             return
         self._mode = Mode.ARM
 
-    def _arm_control(self, t: float, a: ArmReading) -> NDArray[np.float64]:
-        """Arm torques [N·m]: the arm phase in mode ARM, else hold the arm where it is told."""
+    def _arm_control(self, t: float, a: ArmReading) -> None:
+        """Arm setpoints: the scheduler's in mode ARM, else hold where the arm was left."""
         if self._mode is not Mode.ARM:
-            return self.arm.hold(a, self._arm_hold)
+            self._arm_qd_cmd = self._zero6
+            return
         step = self.arm.step(t, a)
         self._arm_step = step
         if step.engage_grasp:
@@ -306,7 +319,18 @@ class Twin:
         elif step.command.failed:
             self._fail(step.command.failure_reason or "the arm phase failed")
         self._arm_hold = step.command.q_cmd
-        return step.tau
+        self._arm_qd_cmd = step.command.qd_cmd
+
+    def _servo_torques(self, s: RoverSense, a: ArmReading) -> NDArray[np.float64]:
+        """Every motor's PID on its setpoint: wheel speeds, corner angles, arm joints [N·m]."""
+        e, r, ff = self._err, self._rate, self._ff
+        np.subtract(self.drive.omega_cmd, s.omega, out=e[:N_WHEELS])
+        np.subtract(self.drive.steer_cmd, s.steer, out=e[N_WHEELS:N_MOTORS_ROVER])
+        np.negative(s.steer_rate, out=r[N_WHEELS:N_MOTORS_ROVER])
+        np.subtract(self._arm_hold, a.q, out=e[N_MOTORS_ROVER:])
+        np.subtract(self._arm_qd_cmd, a.qd, out=r[N_MOTORS_ROVER:])
+        ff[N_MOTORS_ROVER:] = a.bias
+        return self.servo.torques(e, r, ff)
 
     # -- commands --------------------------------------------------------------------------
     def _drain_commands(self) -> None:
@@ -334,6 +358,7 @@ class Twin:
                     self.drive_arrived = False
                     self._still_since = None
                     self.drive.reset()
+                    self.servo.reset()
             case cmd.PauseMission():
                 if self._mode is Mode.DRIVING:
                     self._mode = Mode.PAUSED
@@ -354,12 +379,8 @@ class Twin:
     def _place_at_start(self) -> None:
         x, y, yaw = start_pose(self.scenario, self._path, self._path_from_user)
         self.sim.place(x, y, yaw, self.sample_xy)
-        self.arm = ArmPhase(
-            self.kinematics,
-            self.scenario.arm,
-            np.asarray(self.scenario.arm_geometry.torque_limit_nm),
-            self.dt,
-        )
+        self.arm = ArmPhase(self.kinematics, self.scenario.arm, self.dt)
+        self.servo.reset()
         self._arm_hold = self.arm_home_q.copy()
         self._arm_step = None
         self._still_since = None

@@ -98,9 +98,9 @@ class ArmGeometry:
     as outputs. Our own choices: the shoulder 0.15 m forward and 0.10 m above joint 1's foot,
     0.05 m wrist offsets and a 0.10 m tool (reach from the shoulder 1.866 m), a light arm
     (25 kg, Mars gravity), armature standing for the geared motors' rotor inertia (it keeps
-    the 50 Hz torque loops stable), and limits wide enough to fold the arm back over the deck.
+    the 25 Hz torque loops stable), and limits wide enough to fold the arm back over the deck.
     With 0.5 kg·m² on every joint (the wrist links add only ~0.01 kg·m²) a wrist PD loop at
-    50 Hz stays stable for Kd up to about 2·J/dt ≈ 50 N·m·s/rad.
+    25 Hz stays stable for Kd up to about 2·J/dt ≈ 25 N·m·s/rad.
 
     Per-joint tuples are in joint order q1 … q6.
     """

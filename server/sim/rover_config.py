@@ -107,10 +107,16 @@ class RoverDynamics:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
-    """Time steps [s]: MuJoCo's physics step and the controllers' period (a whole multiple)."""
+    """Time steps [s]: MuJoCo's physics step and the controllers' period (a whole multiple).
+
+    5 ms physics keeps the grouser contacts stable (timeconst 0.02 s ≥ 2 steps) at about a
+    quarter of the cost of MuJoCo's 2 ms default. The controllers run at 25 Hz: the rover
+    moves 12 mm per period at 0.3 m/s, the joint loops are tuned for it, and the Python
+    control step then costs about a tenth of the physics it drives (``bench/headless_speed``).
+    """
 
     timestep_s: float = 0.005
-    control_period_s: float = 0.02
+    control_period_s: float = 0.04
     settle_time_s: float = 1.5
     """Physics time spent settling the rover on the terrain before the mission clock starts."""
 

@@ -69,6 +69,12 @@ class RoverSense(NamedTuple):
     """Whether each wheel touches the terrain, wheel order."""
 
 
+def _distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """Euclidean distance between two 3-vectors [m]."""
+    dx, dy, dz = (a - b).tolist()
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 def quat_to_rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
     """Roll, pitch, yaw [rad] (z-y-x Tait–Bryan) of a unit quaternion (w-x-y-z)."""
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
@@ -135,8 +141,27 @@ class RoverSim:
         self._nominal_damping = self.model.dof_damping.copy()
         self._warnings_seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
         self._warnings_total = 0
+        self._cache_views()
         self.arm_home_q = np.zeros(len(self.ids.arm_qpos))
         """Arm joint angles at placement [rad] (the stowed pose, set by the twin)."""
+
+    def _cache_views(self) -> None:
+        """Numpy views of the MjData/MjModel arrays the hot path reads, fetched once.
+
+        MuJoCo's arrays never move for the life of the data, and each attribute access builds
+        a new view (about a microsecond when the caches are cold after ``mj_step``).
+        """
+        d, m, ids = self.data, self.model, self.ids
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._bias, self._sensordata = d.qfrc_bias, d.sensordata
+        self._xpos, self._xmat, self._site_xpos = d.xpos, d.xmat, d.site_xpos
+        self._eq_active, self._warn_count = d.eq_active, d.warning.number
+        self._geom_contype = m.geom_contype
+        self._grouser_z = d.geom_xpos.reshape(-1)
+        self._grouser_z_index = ids.grouser_geoms * 3 + 2
+        self._axle_z_index = ids.grouser_wheel_body * 3 + 2
+        self._grouser_active = np.empty(len(ids.grouser_geoms), dtype=self._geom_contype.dtype)
+        self._xpos_flat = d.xpos.reshape(-1)
 
     # -- placement -------------------------------------------------------------------------
     def place(
@@ -212,27 +237,34 @@ class RoverSim:
     # -- the control interface -------------------------------------------------------------
     def sense(self) -> RoverSense:
         """Read pose, speeds, joint encoders and wheel contacts (copies)."""
-        d, ids = self.data, self.ids
-        q = d.qpos
-        a = ids.free_qpos
-        w, qx, qy, qz = float(q[a + 3]), float(q[a + 4]), float(q[a + 5]), float(q[a + 6])
+        ids = self.ids
+        q, vel = self._qpos, self._qvel
+        a, b = ids.free_qpos, ids.free_dof
+        x, y, z, w, qx, qy, qz = q[a : a + 7].tolist()
+        vx, vy, vz, wx, wy, wz = vel[b : b + 6].tolist()
         roll, pitch, yaw = quat_to_rpy(w, qx, qy, qz)
-        b = ids.free_dof
-        vel = d.qvel
-        fwd = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + w * qz), 2 * (qx * qz - w * qy))
-        v = fwd[0] * vel[b] + fwd[1] * vel[b + 1] + fwd[2] * vel[b + 2]
-        up = (2 * (qx * qz - w * qy), 2 * (qy * qz + w * qx), 1 - 2 * (qx * qx + qy * qy))
-        yaw_rate = up[0] * vel[b + 3] + up[1] * vel[b + 4] + up[2] * vel[b + 5]
+        # Speed along the body x axis (world-frame linear velocity) and the world yaw rate
+        # (body-frame angular velocity rotated into the world, its z component).
+        v = (
+            (1 - 2 * (qy * qy + qz * qz)) * vx
+            + 2 * (qx * qy + w * qz) * vy
+            + 2 * (qx * qz - w * qy) * vz
+        )
+        yaw_rate = (
+            2 * (qx * qz - w * qy) * wx
+            + 2 * (qy * qz + w * qx) * wy
+            + (1 - 2 * (qx * qx + qy * qy)) * wz
+        )
         return RoverSense(
-            t=float(d.time),
-            x=float(q[a]),
-            y=float(q[a + 1]),
-            z=float(q[a + 2]),
+            t=float(self.data.time),
+            x=x,
+            y=y,
+            z=z,
             roll=roll,
             pitch=pitch,
             yaw=yaw,
-            v=float(v),
-            yaw_rate=float(yaw_rate),
+            v=v,
+            yaw_rate=yaw_rate,
             steer=q[ids.steer_qpos],
             steer_rate=vel[ids.steer_dof],
             omega=vel[ids.drive_dof],
@@ -250,8 +282,8 @@ class RoverSim:
         return flags
 
     def actuate(self, torque: NDArray[np.float64]) -> None:
-        """Write motor torques [N·m] for the next physics steps: drive (wheel order), steering."""
-        self.data.ctrl[self.ids.motor_act] = torque
+        """Write motor torques [N·m] for the next physics steps: drive, steering, arm."""
+        self._ctrl[self.ids.motor_act] = torque
 
     @property
     def torque_limits(self) -> NDArray[np.float64]:
@@ -277,32 +309,32 @@ class RoverSim:
         grouser–terrain pairs. A wheel turns < 0.03 rad in one control period, so the set
         is refreshed each period with a margin of GROUSER_CULL_MARGIN_M above the axle.
         """
-        ids, m, d = self.ids, self.model, self.data
-        below = d.geom_xpos[ids.grouser_geoms, 2] < (
-            d.xpos[ids.grouser_wheel_body, 2] + GROUSER_CULL_MARGIN_M
+        below = self._grouser_z[self._grouser_z_index] < (
+            self._xpos_flat[self._axle_z_index] + GROUSER_CULL_MARGIN_M
         )
-        m.geom_contype[ids.grouser_geoms] = np.where(below, COLLIDE_TERRAIN_TYPE, 0)
+        np.multiply(below, COLLIDE_TERRAIN_TYPE, out=self._grouser_active)
+        self._geom_contype[self.ids.grouser_geoms] = self._grouser_active
 
     def arm_reading(self) -> ArmReading:
         """Arm encoders, gravity torques, end effector and camera (arm-base frame)."""
-        d, ids = self.data, self.ids
+        ids = self.ids
         mount = ids.arm_mount_body
-        rot = d.xmat[mount].reshape(3, 3)
-        base = d.xpos[mount]
-        ee_world = d.site_xpos[ids.ee_site]
-        sample = d.xpos[ids.sample_body]
+        rot = self._xmat[mount].reshape(3, 3)
+        ee_world = self._site_xpos[ids.ee_site]
+        sample = self._xpos[ids.sample_body]
         adr = ids.camera_pos_adr
+        eq = self._eq_active
         return ArmReading(
-            q=d.qpos[ids.arm_qpos],
-            qd=d.qvel[ids.arm_dof],
-            bias=d.qfrc_bias[ids.arm_dof],
-            ee_pos=rot.T @ (ee_world - base),
-            camera_pos=d.sensordata[adr : adr + 3].copy(),
-            up=rot[2, :].copy(),
-            grasped=grasp.is_engaged(d, ids.grasp_weld),
-            stored=grasp.is_engaged(d, ids.store_weld),
-            ee_to_sample_m=float(np.linalg.norm(ee_world - sample)),
-            sample_to_storage_m=float(np.linalg.norm(d.site_xpos[ids.storage_site] - sample)),
+            q=self._qpos[ids.arm_qpos],
+            qd=self._qvel[ids.arm_dof],
+            bias=self._bias[ids.arm_dof],
+            ee_pos=(ee_world - self._xpos[mount]) @ rot,
+            camera_pos=self._sensordata[adr : adr + 3].copy(),
+            up=rot[2].copy(),
+            grasped=bool(eq[ids.grasp_weld]),
+            stored=bool(eq[ids.store_weld]),
+            ee_to_sample_m=_distance(ee_world, sample),
+            sample_to_storage_m=_distance(self._site_xpos[ids.storage_site], sample),
             sample_world=sample.copy(),
         )
 
@@ -327,7 +359,7 @@ class RoverSim:
 
     def new_warnings(self) -> dict[str, int]:
         """MuJoCo warnings raised since the last call (name → count); empty when none."""
-        now = self.data.warning.number
+        now = self._warn_count
         if int(now.sum()) == self._warnings_total:
             return {}
         self._warnings_total = int(now.sum())
