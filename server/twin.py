@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import queue
+from collections.abc import Mapping
+from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,6 +39,9 @@ REST_YAW_RATE = 0.002
 """Below these [m/s, rad/s] the rover counts as standing still."""
 REST_TIME_S = 1.0
 """How long the rover must stand still at the goal before the arm phase starts [s]."""
+
+_FREE, _GRIPPED, _STORED = (GRASP_STATES.index(g) for g in ("free", "gripped", "stored"))
+_NO_WARNINGS: Mapping[str, int] = MappingProxyType({})
 
 N_WHEELS, N_CORNERS = 6, 4
 N_MOTORS_ROVER = N_WHEELS + N_CORNERS
@@ -465,9 +470,7 @@ class Twin:
         f[self._span_ee] = a.ee_pos
         f[self._span_sample] = a.sample_world
         f[self._i_arm_mode] = MODE_OFF if step is None else step.command.mode
-        f[self._i_grasp] = GRASP_STATES.index(
-            "stored" if a.stored else "gripped" if a.grasped else "free"
-        )
+        f[self._i_grasp] = _STORED if a.stored else _GRIPPED if a.grasped else _FREE
         f[self._span_susp] = s.suspension
         f[self._span_contact] = s.contact
         self.log.append(f)
@@ -485,7 +488,7 @@ class Twin:
             path=self._path,
             path_version=self._path_version,
             speed_set_mps=self._v_set,
-            faults=tuple(self._faults),
-            warnings=dict(self._warnings),
+            faults=tuple(self._faults) if self._faults else (),
+            warnings=dict(self._warnings) if self._warnings else _NO_WARNINGS,
             failure_reason=self._failure,
         )

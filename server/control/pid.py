@@ -158,6 +158,8 @@ class PidBank:
 
     def _vector(self, name: str, value: ArrayLike) -> FloatArray:
         """``value`` as a float array of shape (n,) (scalars broadcast), or ValueError."""
+        if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (self._n,):
+            return value  # the hot path: already the right array
         arr = np.asarray(value, dtype=np.float64)
         if arr.shape != (self._n,):
             if arr.ndim != 0:

@@ -29,6 +29,8 @@ PLACEMENT_CLEARANCE_M = 0.03
 
 PARKED_NOSLIP_ITERATIONS = 5
 """No-slip solver passes per step while the rover is parked (see ``RoverSim.set_parked``)."""
+GROUSER_CULL_EVERY = 2
+"""Control periods between refreshes of the active grouser set."""
 GROUSER_CULL_MARGIN_M = 0.02
 """Grousers up to this height above their axle stay active [m]."""
 
@@ -141,6 +143,7 @@ class RoverSim:
         self._nominal_damping = self.model.dof_damping.copy()
         self._warnings_seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
         self._warnings_total = 0
+        self._periods = 0
         self._cache_views()
         self.arm_home_q = np.zeros(len(self.ids.arm_qpos))
         """Arm joint angles at placement [rad] (the stowed pose, set by the twin)."""
@@ -229,6 +232,7 @@ class RoverSim:
         m.dof_damping[:] = self._nominal_damping
         d.time = 0.0
         grasp.engage_weld(m, d, self.ids.ground_weld)
+        self._cull_upper_grousers()
         d.qvel[self.ids.drive_dof] = 0.0
         d.qvel[self.ids.arm_dof] = 0.0
         self._warnings_seen[:] = d.warning.number
@@ -298,7 +302,9 @@ class RoverSim:
 
     def advance(self) -> None:
         """Step the physics through one control period."""
-        self._cull_upper_grousers()
+        self._periods += 1
+        if self._periods % GROUSER_CULL_EVERY == 0:
+            self._cull_upper_grousers()
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
 
     def _cull_upper_grousers(self) -> None:
@@ -306,8 +312,10 @@ class RoverSim:
 
         Ground above a wheel's axle is a step higher than R_w, which the paths never hold;
         the lower half of each wheel carries every contact, and MuJoCo skips half the
-        grouser–terrain pairs. A wheel turns < 0.03 rad in one control period, so the set
-        is refreshed each period with a margin of GROUSER_CULL_MARGIN_M above the axle.
+        grouser–terrain pairs. A grouser at axle height must turn 90° before it reaches the
+        bottom of its wheel; a wheel turns < 0.25 rad in GROUSER_CULL_EVERY control periods,
+        so refreshing the set that often (with a margin of GROUSER_CULL_MARGIN_M above the
+        axle) never misses a contact with ground below the axles.
         """
         below = self._grouser_z[self._grouser_z_index] < (
             self._xpos_flat[self._axle_z_index] + GROUSER_CULL_MARGIN_M
