@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import mujoco
 
+from server.sim.mjcf_parts import VISUAL_GROUP, set_inertia, visual_geom
 from server.sim.rover_config import MARS_GRAVITY_MPS2
 
 ARM_PREFIX = "arm_"
@@ -41,7 +42,6 @@ ARM_PREFIX = "arm_"
 JOINT_KEYS = ("q1", "q2", "q3", "q4", "q5", "q6")
 """The seed's joint names, base to tip."""
 
-VISUAL_GROUP = 1
 
 _DEG = math.pi / 180.0
 _GEOM = mujoco.mjtGeom
@@ -187,51 +187,11 @@ class ArmGeometry:
         )
 
 
-def _set_inertia(
-    body: mujoco.MjsBody, mass: float, diag: Sequence[float], com: Sequence[float]
-) -> None:
-    """Explicit mass [kg] and diagonal inertia [kg·m²] about the centre of mass ``com`` [m].
-
-    ``ipos`` must be set: MjSpec leaves it NaN by default and ``to_xml`` then drops the
-    whole ``<inertial>`` element, so the MJCF text would lose the mass.
-    """
-    body.explicitinertial = True
-    body.mass = mass
-    body.inertia = [max(float(v), 1e-6) for v in diag]
-    body.ipos = [float(v) for v in com]
-    body.iquat = [1.0, 0.0, 0.0, 0.0]
-
-
 def _rod_inertia(mass: float, length: float, radius: float) -> tuple[float, float, float]:
     """Inertia of a solid rod along x about its centre [kg·m²]."""
     axial = 0.5 * mass * radius * radius
     across = mass * (3.0 * radius * radius + length * length) / 12.0
     return (axial, across, across)
-
-
-def _visual(
-    body: mujoco.MjsBody,
-    kind: mujoco.mjtGeom,
-    rgba: tuple[float, float, float, float],
-    *,
-    size: tuple[float, ...] = (0.0, 0.0, 0.0),
-    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    fromto: tuple[float, ...] | None = None,
-    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
-) -> None:
-    """A massless, non-colliding visual geom."""
-    g = body.add_geom()
-    g.type = kind
-    g.size = list(size) + [0.0] * (3 - len(size))
-    g.pos = list(pos)
-    g.quat = list(quat)
-    if fromto is not None:
-        g.fromto = list(fromto)
-    g.rgba = list(rgba)
-    g.contype = 0
-    g.conaffinity = 0
-    g.group = VISUAL_GROUP
-    g.mass = 0.0
 
 
 def _tube(
@@ -242,7 +202,7 @@ def _tube(
     rgba: tuple[float, float, float, float] = _LINK_RGBA,
 ) -> None:
     """A capsule from ``a`` to ``b`` [m] in ``body``'s frame (visual)."""
-    _visual(body, _GEOM.mjGEOM_CAPSULE, rgba, size=(r,), fromto=(*a, *b))
+    visual_geom(body, _GEOM.mjGEOM_CAPSULE, rgba, size=(r,), fromto=(*a, *b))
 
 
 def _housing(
@@ -255,7 +215,7 @@ def _housing(
 ) -> None:
     """A motor housing: a cylinder of radius ``r`` on a hinge axis ("y" or "z") (visual)."""
     quat = _Y_AXIS_QUAT if axis == "y" else (1.0, 0.0, 0.0, 0.0)
-    _visual(body, _GEOM.mjGEOM_CYLINDER, _JOINT_RGBA, size=(r, half), pos=pos, quat=quat)
+    visual_geom(body, _GEOM.mjGEOM_CYLINDER, _JOINT_RGBA, size=(r, half), pos=pos, quat=quat)
 
 
 def _add_link(
@@ -283,7 +243,7 @@ def _add_link(
 def _add_gripper(link6: mujoco.MjsBody, geo: ArmGeometry) -> None:
     """Palm and two fingers around the grasp centre (visual only)."""
     t = geo.tool_length_m
-    _visual(
+    visual_geom(
         link6,
         _GEOM.mjGEOM_CYLINDER,
         _DARK_RGBA,
@@ -291,12 +251,14 @@ def _add_gripper(link6: mujoco.MjsBody, geo: ArmGeometry) -> None:
         pos=(0.25 * t, 0.0, 0.0),
         quat=_X_AXIS_QUAT,
     )
-    _visual(link6, _GEOM.mjGEOM_BOX, _DARK_RGBA, size=(0.012, 0.045, 0.025), pos=(0.5 * t, 0, 0))
+    visual_geom(
+        link6, _GEOM.mjGEOM_BOX, _DARK_RGBA, size=(0.012, 0.045, 0.025), pos=(0.5 * t, 0, 0)
+    )
     # Fingers from just past the palm to 0.02 m past the grasp centre (the sample's radius),
     # so a held sample can be set down on a surface without the fingertips going through it.
     root, tip = 0.5 * t + 0.012, t + 0.02
     for side in (-1.0, 1.0):
-        _visual(
+        visual_geom(
             link6,
             _GEOM.mjGEOM_BOX,
             _FINGER_RGBA,
@@ -314,42 +276,42 @@ def _build_bare_arm(geo: ArmGeometry) -> mujoco.MjSpec:
 
     mount = spec.worldbody.add_body()
     mount.name = _BARE.mount
-    _set_inertia(mount, geo.mount_mass_kg, (0.004, 0.004, 0.005), (0.0, 0.0, -0.02))
-    _visual(mount, _GEOM.mjGEOM_CYLINDER, _DARK_RGBA, size=(0.10, 0.02), pos=(0.0, 0.0, -0.02))
+    set_inertia(mount, geo.mount_mass_kg, (0.004, 0.004, 0.005), (0.0, 0.0, -0.02))
+    visual_geom(mount, _GEOM.mjGEOM_CYLINDER, _DARK_RGBA, size=(0.10, 0.02), pos=(0.0, 0.0, -0.02))
 
     sx, sy, sz = geo.shoulder_offset_m
     m = geo.link_masses_kg
     link1 = _add_link(mount, 0, (0.0, 0.0, 0.0), (0.0, 0.0, 1.0), geo)
-    _set_inertia(link1, m[0], (0.02, 0.03, 0.03), (0.5 * sx, 0.5 * sy, 0.5 * sz))
+    set_inertia(link1, m[0], (0.02, 0.03, 0.03), (0.5 * sx, 0.5 * sy, 0.5 * sz))
     _housing(link1, 0.08, 0.5 * sz, axis="z", pos=(0.0, 0.0, 0.5 * sz))
     _tube(link1, (0.0, 0.0, sz), (sx, sy, sz), 0.055, _DARK_RGBA)
 
     link2 = _add_link(link1, 1, (sx, sy, sz), (0.0, 1.0, 0.0), geo)
     la, ra = geo.upper_arm_m, geo.upper_arm_radius_m
-    _set_inertia(link2, m[1], _rod_inertia(m[1], la, ra), (0.5 * la, 0.0, 0.0))
+    set_inertia(link2, m[1], _rod_inertia(m[1], la, ra), (0.5 * la, 0.0, 0.0))
     _housing(link2, 0.07, 0.075, axis="y")
     _tube(link2, (0.07, 0.0, 0.0), (la - 0.06, 0.0, 0.0), ra)
 
     link3 = _add_link(link2, 2, (la, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
     lf, rf = geo.forearm_m, geo.forearm_radius_m
-    _set_inertia(link3, m[2], _rod_inertia(m[2], lf, rf), (0.5 * lf, 0.0, 0.0))
+    set_inertia(link3, m[2], _rod_inertia(m[2], lf, rf), (0.5 * lf, 0.0, 0.0))
     _housing(link3, 0.06, 0.065, axis="y")
     _tube(link3, (0.06, 0.0, 0.0), (lf - 0.05, 0.0, 0.0), rf)
 
     link4 = _add_link(link3, 3, (lf, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
     w1 = geo.wrist_offset_m
-    _set_inertia(link4, m[3], (0.003, 0.004, 0.004), (0.5 * w1, 0.0, 0.0))
+    set_inertia(link4, m[3], (0.003, 0.004, 0.004), (0.5 * w1, 0.0, 0.0))
     _housing(link4, 0.05, 0.055, axis="y")
     _tube(link4, (0.0, 0.0, 0.0), (w1, 0.0, 0.0), 0.035, _DARK_RGBA)
 
     link5 = _add_link(link4, 4, (w1, 0.0, 0.0), (0.0, 0.0, 1.0), geo)
     w2 = geo.wrist2_offset_m
-    _set_inertia(link5, m[4], (0.002, 0.002, 0.002), (0.5 * w2, 0.0, 0.0))
+    set_inertia(link5, m[4], (0.002, 0.002, 0.002), (0.5 * w2, 0.0, 0.0))
     _housing(link5, 0.04, 0.045, axis="z")
 
     link6 = _add_link(link5, 5, (w2, 0.0, 0.0), (0.0, 1.0, 0.0), geo)
     t = geo.tool_length_m
-    _set_inertia(link6, m[5], (0.003, 0.004, 0.004), (0.5 * t, 0.0, 0.0))
+    set_inertia(link6, m[5], (0.003, 0.004, 0.004), (0.5 * t, 0.0, 0.0))
     _housing(link6, 0.04, 0.045, axis="y")
     _add_gripper(link6, geo)
     site = link6.add_site()

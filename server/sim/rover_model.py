@@ -24,11 +24,11 @@ import mujoco
 import numpy as np
 
 from server.sim import names
+from server.sim.mjcf_parts import box_inertia, set_inertia, visual_geom
 from server.sim.rover_config import RoverDynamics, RoverGeometry
 
 COLLIDE_TERRAIN_TYPE = 2
 """contype of rover geoms that touch the terrain (the terrain has conaffinity 2)."""
-VISUAL_GROUP = 1
 COLLISION_GROUP = 2
 """Grousers are both the contact and the visible tread, so they render with the wheels."""
 
@@ -47,52 +47,11 @@ def _side_sign(side: str) -> float:
     return 1.0 if side == "L" else -1.0
 
 
-def _box_inertia(mass: float, size: tuple[float, float, float]) -> list[float]:
-    """Principal inertia of a solid box of full extents ``size`` [kg·m²]."""
-    a, b, c = size
-    k = mass / 12.0
-    return [k * (b * b + c * c), k * (a * a + c * c), k * (a * a + b * b)]
-
-
-def _set_inertia(body: mujoco.MjsBody, mass: float, diag: list[float]) -> None:
-    """Give ``body`` an explicit mass [kg] and diagonal inertia [kg·m²] at its origin."""
-    body.explicitinertial = True
-    body.mass = mass
-    body.inertia = diag
-    body.ipos = [0.0, 0.0, 0.0]
-
-
-def _visual(
-    body: mujoco.MjsBody,
-    kind: mujoco.mjtGeom,
-    rgba: tuple[float, float, float, float],
-    *,
-    size: tuple[float, ...] = (0.0, 0.0, 0.0),
-    pos: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    fromto: tuple[float, ...] | None = None,
-    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
-) -> mujoco.MjsGeom:
-    """Add a massless, non-colliding visual geom."""
-    g = body.add_geom()
-    g.type = kind
-    g.size = list(size) + [0.0] * (3 - len(size))
-    g.pos = list(pos)
-    g.quat = list(quat)
-    if fromto is not None:
-        g.fromto = list(fromto)
-    g.rgba = list(rgba)
-    g.contype = 0
-    g.conaffinity = 0
-    g.group = VISUAL_GROUP
-    g.mass = 0.0
-    return g
-
-
 def _strut(
     body: mujoco.MjsBody, a: tuple[float, float, float], b: tuple[float, float, float], r: float
 ) -> None:
     """A tubular structural member from ``a`` to ``b`` in ``body``'s frame (visual)."""
-    _visual(body, _GEOM.mjGEOM_CAPSULE, _ARM_RGBA, size=(r,), fromto=(*a, *b))
+    visual_geom(body, _GEOM.mjGEOM_CAPSULE, _ARM_RGBA, size=(r,), fromto=(*a, *b))
 
 
 def _hinge(
@@ -128,7 +87,7 @@ def _add_wheel(
     body.name = names.wheel_body(wheel)
     body.pos = list(pos)
     r, w, m = geo.wheel_radius_m, geo.wheel_width_m, geo.wheel_mass_kg
-    _set_inertia(
+    set_inertia(
         body, m, [m * (3 * r * r + w * w) / 12, 0.5 * m * r * r, m * (3 * r * r + w * w) / 12]
     )
     _hinge(
@@ -139,14 +98,16 @@ def _add_wheel(
         armature=dyn.drive_armature_kgm2,
     )
     cyl_y = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)  # cylinder axis z → body y
-    _visual(
+    visual_geom(
         body,
         _GEOM.mjGEOM_CYLINDER,
         _WHEEL_RGBA,
         size=(r - geo.grouser_radius_m, 0.5 * w),
         quat=cyl_y,
     )
-    _visual(body, _GEOM.mjGEOM_CYLINDER, _DECK_RGBA, size=(0.35 * r, 0.5 * w + 0.02), quat=cyl_y)
+    visual_geom(
+        body, _GEOM.mjGEOM_CYLINDER, _DECK_RGBA, size=(0.35 * r, 0.5 * w + 0.02), quat=cyl_y
+    )
     rho = r - geo.grouser_radius_m
     for k in range(geo.grousers_per_wheel):
         th = 2.0 * math.pi * k / geo.grousers_per_wheel
@@ -183,7 +144,7 @@ def _add_corner(
     bracket.name = names.steer(corner)
     bracket.pos = list(pivot)
     m = geo.bracket_mass_kg
-    _set_inertia(bracket, m, _box_inertia(m, (0.12, 0.12, geo.steer_bracket_height_m)))
+    set_inertia(bracket, m, box_inertia(m, (0.12, 0.12, geo.steer_bracket_height_m)))
     _hinge(
         bracket,
         names.steer(corner),
@@ -193,7 +154,7 @@ def _add_corner(
         limit=geo.max_steer_rad,
     )
     drop = axle[2] - pivot[2]
-    _visual(bracket, _GEOM.mjGEOM_CYLINDER, _ACCENT_RGBA, size=(0.06, 0.05))
+    visual_geom(bracket, _GEOM.mjGEOM_CYLINDER, _ACCENT_RGBA, size=(0.06, 0.05))
     outer = 0.5 * geo.wheel_width_m + 0.05
     side = 1.0 if corner[0] == "L" else -1.0
     _strut(bracket, (0.0, 0.0, 0.0), (0.0, -side * outer, 0.0), 0.025)
@@ -215,7 +176,7 @@ def _add_side(chassis: mujoco.MjsBody, side: str, geo: RoverGeometry, dyn: Rover
     rocker.name = names.rocker(side)
     rocker.pos = rocker_p.tolist()
     m = geo.rocker_mass_kg
-    _set_inertia(rocker, m, _box_inertia(m, (1.6, 0.1, 0.2)))
+    set_inertia(rocker, m, box_inertia(m, (1.6, 0.1, 0.2)))
     _hinge(
         rocker,
         names.rocker(side),
@@ -227,7 +188,7 @@ def _add_side(chassis: mujoco.MjsBody, side: str, geo: RoverGeometry, dyn: Rover
     _strut(rocker, (0.0, 0.0, 0.0), knee, 0.045)
     _strut(rocker, knee, tuple((front_steer - rocker_p) * [1, 0, 1] + [0, 0, 0.0]), 0.04)
     _strut(rocker, (0.0, 0.0, 0.0), tuple(bogie_p - rocker_p), 0.045)
-    _visual(
+    visual_geom(
         rocker,
         _GEOM.mjGEOM_CYLINDER,
         _ACCENT_RGBA,
@@ -249,7 +210,7 @@ def _add_side(chassis: mujoco.MjsBody, side: str, geo: RoverGeometry, dyn: Rover
     bogie.name = names.bogie(side)
     bogie.pos = (bogie_p - rocker_p).tolist()
     m = geo.bogie_mass_kg
-    _set_inertia(bogie, m, _box_inertia(m, (1.0, 0.1, 0.15)))
+    set_inertia(bogie, m, box_inertia(m, (1.0, 0.1, 0.15)))
     _hinge(
         bogie,
         names.bogie(side),
@@ -271,7 +232,7 @@ def _add_side(chassis: mujoco.MjsBody, side: str, geo: RoverGeometry, dyn: Rover
         (mid_axle[0], mid_axle[1] + s * (0.5 * geo.wheel_width_m + 0.05), mid_top[2]),
         0.03,
     )
-    _visual(
+    visual_geom(
         bogie,
         _GEOM.mjGEOM_CYLINDER,
         _ACCENT_RGBA,
@@ -286,14 +247,14 @@ def _add_body_shell(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
     """The warm electronics box, deck, mast with its head, and the power unit (visual)."""
     lx, ly, lz = geo.body_size_m
     zc = 0.5 * lz - 0.08
-    _visual(
+    visual_geom(
         chassis,
         _GEOM.mjGEOM_BOX,
         _BODY_RGBA,
         size=(0.5 * lx, 0.5 * ly, 0.5 * lz),
         pos=(0.0, 0.0, zc),
     )
-    _visual(
+    visual_geom(
         chassis,
         _GEOM.mjGEOM_BOX,
         _DECK_RGBA,
@@ -303,7 +264,7 @@ def _add_body_shell(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
     top = zc + 0.5 * lz + 0.03
     mast_x = 0.35 * lx
     _strut(chassis, (mast_x, 0.3 * ly, top), (mast_x, 0.3 * ly, top + 0.9), 0.04)
-    _visual(
+    visual_geom(
         chassis,
         _GEOM.mjGEOM_BOX,
         _DECK_RGBA,
@@ -311,7 +272,7 @@ def _add_body_shell(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
         pos=(mast_x + 0.02, 0.3 * ly, top + 0.97),
     )
     for dy in (-0.07, 0.07):
-        _visual(
+        visual_geom(
             chassis,
             _GEOM.mjGEOM_CYLINDER,
             _GROUSER_RGBA,
@@ -319,7 +280,7 @@ def _add_body_shell(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
             pos=(mast_x + 0.12, 0.3 * ly + dy, top + 0.97),
             quat=(math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0),
         )
-    _visual(
+    visual_geom(
         chassis,
         _GEOM.mjGEOM_CYLINDER,
         _GROUSER_RGBA,
@@ -328,7 +289,7 @@ def _add_body_shell(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
         quat=(0.92388, 0.0, -0.38268, 0.0),
     )
     _strut(chassis, (0.1, -0.3 * ly, top), (0.1, -0.3 * ly, top + 0.35), 0.02)
-    _visual(
+    visual_geom(
         chassis,
         _GEOM.mjGEOM_CYLINDER,
         _BODY_RGBA,
@@ -360,11 +321,11 @@ def _add_differential(chassis: mujoco.MjsBody, geo: RoverGeometry) -> None:
     bar.name = names.DIFFERENTIAL
     bar.pos = [-0.15 * lx, 0.0, lz - 0.08 + 0.06]
     m = geo.differential_mass_kg
-    _set_inertia(bar, m, _box_inertia(m, (0.06, 2.0 * geo.rocker_offset_y_m, 0.06)))
+    set_inertia(bar, m, box_inertia(m, (0.06, 2.0 * geo.rocker_offset_y_m, 0.06)))
     _hinge(bar, names.DIFFERENTIAL, (0.0, 0.0, 1.0), damping=1.0)
     half = geo.rocker_offset_y_m
     _strut(bar, (0.0, -half, 0.0), (0.0, half, 0.0), 0.03)
-    _visual(bar, _GEOM.mjGEOM_CYLINDER, _ACCENT_RGBA, size=(0.06, 0.03))
+    visual_geom(bar, _GEOM.mjGEOM_CYLINDER, _ACCENT_RGBA, size=(0.06, 0.03))
 
 
 def _couple(spec: mujoco.MjSpec, name: str, joint: str, source: str, ratio: float) -> None:
@@ -413,7 +374,7 @@ def add_rover(
     chassis.quat = [math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)]
     fj = chassis.add_freejoint()
     fj.name = names.FREE_JOINT
-    _set_inertia(chassis, geo.chassis_mass_kg, _box_inertia(geo.chassis_mass_kg, geo.body_size_m))
+    set_inertia(chassis, geo.chassis_mass_kg, box_inertia(geo.chassis_mass_kg, geo.body_size_m))
     chassis.ipos = [0.0, 0.0, 0.5 * geo.body_size_m[2] - 0.08]
     site = chassis.add_site()
     site.name = names.CHASSIS_SITE

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import mujoco
 
 from server.sim import names
-from server.sim.rover_model import COLLIDE_TERRAIN_TYPE, VISUAL_GROUP
+from server.sim.mjcf_parts import visual_geom
+from server.sim.rover_model import COLLIDE_TERRAIN_TYPE
 
 
 @dataclass(frozen=True)
@@ -64,30 +65,17 @@ def add_storage(
     site.size = [radius_m, 0.0, 0.0]
     wall = 0.008
     inner = 3.0 * radius_m
+    box = mujoco.mjtGeom.mjGEOM_BOX
     for sx, sy, hx, hy in (
         (1, 0, wall, inner),
         (-1, 0, wall, inner),
         (0, 1, inner, wall),
         (0, -1, inner, wall),
     ):
-        g = body.add_geom()
-        g.type = mujoco.mjtGeom.mjGEOM_BOX
-        g.size = [hx, hy, 1.5 * radius_m]
-        g.pos = [sx * inner, sy * inner, 0.0]
-        g.rgba = list(_BIN_RGBA)
-        g.contype = 0
-        g.conaffinity = 0
-        g.group = VISUAL_GROUP
-        g.mass = 0.0
-    floor = body.add_geom()
-    floor.type = mujoco.mjtGeom.mjGEOM_BOX
-    floor.size = [inner, inner, wall]
-    floor.pos = [0.0, 0.0, -1.5 * radius_m]
-    floor.rgba = list(_BIN_RGBA)
-    floor.contype = 0
-    floor.conaffinity = 0
-    floor.group = VISUAL_GROUP
-    floor.mass = 0.0
+        visual_geom(
+            body, box, _BIN_RGBA, size=(hx, hy, 1.5 * radius_m), pos=(sx * inner, sy * inner, 0.0)
+        )
+    visual_geom(body, box, _BIN_RGBA, size=(inner, inner, wall), pos=(0.0, 0.0, -1.5 * radius_m))
     return body
 
 
