@@ -17,10 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from server.mission_setup import load_grid
 from server.report.writer import run_metrics
 from server.runner import run_headless
 from server.scenario import load_scenario
-from server.twin import Twin, load_grid
+from server.twin import Twin
 
 
 def random_disc(

@@ -10,7 +10,6 @@ Only the thread that calls ``step`` touches MuJoCo and the controllers. Other th
 
 from __future__ import annotations
 
-import math
 import queue
 from collections.abc import Mapping
 from types import MappingProxyType
@@ -22,15 +21,25 @@ from server import commands as cmd
 from server.arm_phase import ArmPhase, ArmPlanError, ArmStep
 from server.control.arm_ik import ArmKinematics
 from server.control.arm_scheduler import MODE_OFF
-from server.control.drive_controller import DriveConfig, DriveController, DriveOutput
-from server.control.joint_servo import JointServo
-from server.mission_modes import GRASP_STATES, Mode
-from server.path_files import PathError, load_path_file
+from server.control.drive_controller import DriveController, DriveOutput
+from server.frame_writer import FrameWriter
+from server.mission_modes import Mode
+from server.mission_setup import (
+    N_CORNERS,
+    N_WHEELS,
+    check_on_terrain,
+    check_sample_on_terrain,
+    drive_config,
+    joint_servo,
+    load_grid,
+    start_pose,
+)
+from server.path_files import load_path_file
 from server.safety_gate import gate_torques
 from server.scenario import Scenario
 from server.sim.arm_model import ARM_NAMES, arm_mjcf_xml
 from server.sim.rover_sim import ArmReading, RoverSense, RoverSim
-from server.sim.terrain import HeightGrid, load_stl_height_grid
+from server.sim.terrain import HeightGrid
 from server.snapshot import Snapshot
 from server.telemetry import MISSION_COLUMNS, PHASES, FrameLayout, TelemetryLog
 
@@ -40,15 +49,10 @@ REST_YAW_RATE = 0.002
 REST_TIME_S = 1.0
 """How long the rover must stand still at the goal before the arm phase starts [s]."""
 
-_FREE, _GRIPPED, _STORED = (GRASP_STATES.index(g) for g in ("free", "gripped", "stored"))
 _NO_WARNINGS: Mapping[str, int] = MappingProxyType({})
 
-N_WHEELS, N_CORNERS = 6, 4
 N_MOTORS_ROVER = N_WHEELS + N_CORNERS
 """Motor order: drive wheels, steered corners, then the arm joints."""
-
-EDGE_MARGIN_M = 2.0
-"""A path must keep this far inside the terrain's edges [m] (the rover's half length + room)."""
 
 _PHASE_OF_MODE = {
     Mode.IDLE: PHASES.index("idle"),
@@ -58,76 +62,6 @@ _PHASE_OF_MODE = {
     Mode.DONE: PHASES.index("done"),
     Mode.FAILED: PHASES.index("failed"),
 }
-
-
-def drive_config(scenario: Scenario) -> DriveConfig:
-    """The drive controller's settings from a scenario (geometry from the rover's)."""
-    geo, drv = scenario.rover, scenario.drive
-    return DriveConfig(
-        L=geo.L,
-        d=geo.d,
-        R_w=geo.R_w,
-        max_steer_rad=geo.max_steer_rad,
-        lookahead_m=drv.lookahead_m,
-        alpha_filter_tau_s=drv.alpha_filter_tau_s,
-        speed_filter_tau_s=drv.speed_filter_tau_s,
-        speed_profile=drv.profile,
-    )
-
-
-def joint_servo(scenario: Scenario, limits: NDArray[np.float64], dt: float) -> JointServo:
-    """One PID per motor (drive wheels, corners, arm joints) with the scenario's gains."""
-    g, a = scenario.drive.gains, scenario.arm.gains
-    kp = np.r_[np.full(N_WHEELS, g.drive_kp), np.full(N_CORNERS, g.steer_kp), a.kp]
-    ki = np.r_[np.full(N_WHEELS, g.drive_ki), np.full(N_CORNERS, g.steer_ki), a.ki]
-    kd = np.r_[np.full(N_WHEELS, g.drive_kd), np.full(N_CORNERS, g.steer_kd), a.kd]
-    return JointServo(kp, ki, kd, limits, dt)
-
-
-def check_on_terrain(waypoints: NDArray[np.float64], grid: HeightGrid) -> None:
-    """Raise PathError naming the first waypoint closer than EDGE_MARGIN_M to the terrain edge."""
-    dist = np.asarray(grid.distance_to_edge(waypoints[:, 0], waypoints[:, 1]))
-    bad = np.flatnonzero(dist < EDGE_MARGIN_M)
-    if bad.size:
-        i = int(bad[0])
-        x, y = waypoints[i]
-        raise PathError(
-            f"waypoint {i} ({x:.2f}, {y:.2f}) is off the terrain or within {EDGE_MARGIN_M:g} m "
-            f"of its edge (terrain x {grid.x0:.1f}..{grid.x1:.1f}, y {grid.y0:.1f}..{grid.y1:.1f})",
-            field="waypoints",
-            index=i,
-        )
-
-
-def load_grid(scenario: Scenario) -> HeightGrid:
-    """The scenario's terrain as a height grid."""
-    return load_stl_height_grid(scenario.terrain.file, spacing_m=scenario.terrain.grid_spacing_m)
-
-
-def check_sample_on_terrain(xy: tuple[float, float], grid: HeightGrid) -> None:
-    """Raise PathError when the sample position is off the terrain (or within 0.5 m of its edge)."""
-    if float(grid.distance_to_edge(xy[0], xy[1])) < 0.5:
-        raise PathError(
-            f"sample ({xy[0]:.2f}, {xy[1]:.2f}) is off the terrain (terrain x "
-            f"{grid.x0:.1f}..{grid.x1:.1f}, y {grid.y0:.1f}..{grid.y1:.1f})",
-            field="sample",
-        )
-
-
-def start_pose(
-    scenario: Scenario, waypoints: NDArray[np.float64], from_path: bool
-) -> tuple[float, float, float]:
-    """Start x, y [m], yaw [rad]: the scenario's, or the first waypoint facing the first segment."""
-    dx, dy = waypoints[1] - waypoints[0]
-    path_pose = (float(waypoints[0, 0]), float(waypoints[0, 1]), math.atan2(dy, dx))
-    s = scenario.start
-    if from_path:
-        return path_pose
-    return (
-        path_pose[0] if s.x_m is None else s.x_m,
-        path_pose[1] if s.y_m is None else s.y_m,
-        path_pose[2] if s.yaw_rad is None else s.yaw_rad,
-    )
 
 
 class Twin:
@@ -189,7 +123,7 @@ class Twin:
         self._warnings: dict[str, int] = {}
         self._last: DriveOutput | None = None
         self._seq = 0
-        self._resolve_columns()
+        self._writer = FrameWriter(self.layout)
         self._place_at_start()
         self._snapshot = self._make_snapshot()
 
@@ -408,72 +342,23 @@ class Twin:
             self._warnings[name] = self._warnings.get(name, 0) + count
 
     # -- telemetry -------------------------------------------------------------------------
-    def _resolve_columns(self) -> None:
-        ix = self.layout.index
-        self._scalar_cols = [
-            ix[n] for n in ("t", "x", "y", "z", "roll", "pitch", "yaw", "v", "yaw_rate")
-        ]
-        self._i_phase = ix["phase"]
-        self._cmd_cols = [
-            ix[n]
-            for n in (
-                "v_cmd",
-                "alpha",
-                "curvature_cmd",
-                "cross_track",
-                "remaining",
-                "lookahead_x",
-                "lookahead_y",
-            )
-        ]
-        self._span_steer = self.layout.span("steer_LF", 4)
-        self._span_steer_cmd = self.layout.span("steer_LF_cmd", 4)
-        self._span_omega = self.layout.span("omega_LF", 6)
-        self._span_omega_cmd = self.layout.span("omega_LF_cmd", 6)
-        self._span_tau = self.layout.span("tau_drive_LF", 10)
-        self._span_susp = self.layout.span("rocker_L", 5)
-        self._span_contact = self.layout.span("contact_LF", 6)
-        self._span_q = self.layout.span("q1", 6)
-        self._span_q_cmd = self.layout.span("q1_cmd", 6)
-        self._span_tau_arm = self.layout.span("tau_q1", 6)
-        self._span_ee = self.layout.span("ee_x", 3)
-        self._span_sample = self.layout.span("sample_x", 3)
-        self._i_arm_mode = ix["arm_mode"]
-        self._i_grasp = ix["grasp"]
-
     def _record(self, s: RoverSense, a: ArmReading, tau: NDArray[np.float64]) -> None:
-        f = self._frame
-        f[self._scalar_cols] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
-        f[self._i_phase] = _PHASE_OF_MODE[self._mode]
-        o = self._last
-        if o is not None:
-            p = o.pursuit
-            v_cmd = o.v_cmd if self._mode is Mode.DRIVING else 0.0
-            f[self._cmd_cols] = (
-                v_cmd,
-                o.alpha,
-                o.curvature,
-                p.cross_track_m,
-                p.remaining_m,
-                p.lookahead_x,
-                p.lookahead_y,
-            )
-        f[self._span_steer] = s.steer
-        f[self._span_steer_cmd] = self.drive.steer_cmd
-        f[self._span_omega] = s.omega
-        f[self._span_omega_cmd] = self.drive.omega_cmd
-        f[self._span_tau] = tau[:10]
-        f[self._span_tau_arm] = tau[10:]
-        f[self._span_q] = a.q
         step = self._arm_step
-        f[self._span_q_cmd] = self._arm_hold if step is None else step.command.q_cmd
-        f[self._span_ee] = a.ee_pos
-        f[self._span_sample] = a.sample_world
-        f[self._i_arm_mode] = MODE_OFF if step is None else step.command.mode
-        f[self._i_grasp] = _STORED if a.stored else _GRIPPED if a.grasped else _FREE
-        f[self._span_susp] = s.suspension
-        f[self._span_contact] = s.contact
-        self.log.append(f)
+        o = self._last
+        self._writer.write(
+            self._frame,
+            s,
+            a,
+            tau,
+            phase=_PHASE_OF_MODE[self._mode],
+            drive=o,
+            v_cmd=o.v_cmd if o is not None and self._mode is Mode.DRIVING else 0.0,
+            steer_cmd=self.drive.steer_cmd,
+            omega_cmd=self.drive.omega_cmd,
+            q_cmd=self._arm_hold if step is None else step.command.q_cmd,
+            arm_mode=MODE_OFF if step is None else step.command.mode,
+        )
+        self.log.append(self._frame)
 
     def _make_snapshot(self) -> Snapshot:
         frame = self._frame.copy()

@@ -1,0 +1,91 @@
+"""Filling one telemetry frame from a control step's readings and commands."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.control.drive_controller import DriveOutput
+from server.mission_modes import GRASP_STATES
+from server.sim.rover_sim import ArmReading, RoverSense
+from server.telemetry import FrameLayout
+
+_FREE, _GRIPPED, _STORED = (GRASP_STATES.index(g) for g in ("free", "gripped", "stored"))
+_SCALARS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "v", "yaw_rate")
+_DRIVE = (
+    "v_cmd",
+    "alpha",
+    "curvature_cmd",
+    "cross_track",
+    "remaining",
+    "lookahead_x",
+    "lookahead_y",
+)
+
+
+class FrameWriter:
+    """Writes the columns of ``MISSION_COLUMNS`` into a frame; indices resolved once."""
+
+    def __init__(self, layout: FrameLayout) -> None:
+        ix = layout.index
+        self._scalars = [ix[n] for n in _SCALARS]
+        self._drive = [ix[n] for n in _DRIVE]
+        self._phase = ix["phase"]
+        self._steer = layout.span("steer_LF", 4)
+        self._steer_cmd = layout.span("steer_LF_cmd", 4)
+        self._omega = layout.span("omega_LF", 6)
+        self._omega_cmd = layout.span("omega_LF_cmd", 6)
+        self._tau = layout.span("tau_drive_LF", 10)
+        self._susp = layout.span("rocker_L", 5)
+        self._contact = layout.span("contact_LF", 6)
+        self._q = layout.span("q1", 6)
+        self._q_cmd = layout.span("q1_cmd", 6)
+        self._tau_arm = layout.span("tau_q1", 6)
+        self._ee = layout.span("ee_x", 3)
+        self._sample = layout.span("sample_x", 3)
+        self._arm_mode = ix["arm_mode"]
+        self._grasp = ix["grasp"]
+
+    def write(
+        self,
+        f: NDArray[np.float64],
+        s: RoverSense,
+        a: ArmReading,
+        tau: NDArray[np.float64],
+        *,
+        phase: int,
+        drive: DriveOutput | None,
+        v_cmd: float,
+        steer_cmd: NDArray[np.float64],
+        omega_cmd: NDArray[np.float64],
+        q_cmd: NDArray[np.float64],
+        arm_mode: int,
+    ) -> None:
+        """Fill ``f`` in place (the drive columns keep their last values while not driving)."""
+        f[self._scalars] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
+        f[self._phase] = phase
+        if drive is not None:
+            p = drive.pursuit
+            f[self._drive] = (
+                v_cmd,
+                drive.alpha,
+                drive.curvature,
+                p.cross_track_m,
+                p.remaining_m,
+                p.lookahead_x,
+                p.lookahead_y,
+            )
+        f[self._steer] = s.steer
+        f[self._steer_cmd] = steer_cmd
+        f[self._omega] = s.omega
+        f[self._omega_cmd] = omega_cmd
+        f[self._tau] = tau[:10]
+        f[self._tau_arm] = tau[10:]
+        f[self._susp] = s.suspension
+        f[self._contact] = s.contact
+        f[self._q] = a.q
+        f[self._q_cmd] = q_cmd
+        f[self._ee] = a.ee_pos
+        f[self._sample] = a.sample_world
+        f[self._arm_mode] = arm_mode
+        f[self._grasp] = _STORED if a.stored else _GRIPPED if a.grasped else _FREE
