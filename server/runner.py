@@ -1,11 +1,12 @@
 """Running the twin: the only code that reads the wall clock (``time.perf_counter``).
 
-``run_headless`` steps as fast as the machine allows; the real-time runner for the server
-paces the same ``Twin.step`` against the wall clock.
+``run_headless`` steps as fast as the machine allows; ``RealTimeRunner`` paces the same
+``Twin.step`` against the wall clock on its own thread, for the server.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -64,3 +65,94 @@ def run_headless(
             break
     wall = time.perf_counter() - wall0
     return HeadlessResult(twin.mode, twin.sim.time - t_start, wall, steps)
+
+
+class RealTimeRunner:
+    """Steps the twin on its own thread, paced to the wall clock (``time_scale`` × real time).
+
+    The loop keeps an absolute schedule (step k is due at start + k·dt / time_scale), so
+    small sleeps' errors do not add up; a loop that falls more than ``max_lag_s`` behind
+    (a slow machine, a debugger) drops the backlog instead of racing to catch up, and counts
+    it in ``overruns``. ``real_time_factor`` is measured over the last ``window`` steps.
+    """
+
+    def __init__(
+        self,
+        twin: Twin,
+        *,
+        time_scale: float = 1.0,
+        on_step: Callable[[Twin], None] | None = None,
+        max_lag_s: float = 0.5,
+        window: int = 50,
+    ) -> None:
+        if not (time_scale > 0 and time_scale < float("inf")):
+            raise ValueError(f"time_scale must be finite and > 0, got {time_scale}")
+        self.twin = twin
+        self.time_scale = time_scale
+        self.on_step = on_step
+        self.max_lag_s = max_lag_s
+        self.overruns = 0
+        self.steps = 0
+        self._window = window
+        self._marks: list[tuple[float, float]] = []
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._last_step_wall = time.perf_counter()
+        self.error: BaseException | None = None
+
+    def start(self) -> None:
+        """Start the loop thread (once)."""
+        if self._thread is not None:
+            raise RuntimeError("the runner is already started")
+        self._thread = threading.Thread(target=self._run, name="twin-sim", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Ask the loop to stop after its current step and wait for it."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    @property
+    def running(self) -> bool:
+        """The loop thread is alive."""
+        return self._thread is not None and self._thread.is_alive()
+
+    @property
+    def seconds_since_step(self) -> float:
+        """Wall-clock time since the last completed step [s] (a stall shows here)."""
+        return time.perf_counter() - self._last_step_wall
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall second over the recent window (0 before two steps)."""
+        marks = self._marks
+        if len(marks) < 2:
+            return 0.0
+        (w0, s0), (w1, s1) = marks[0], marks[-1]
+        return (s1 - s0) / (w1 - w0) if w1 > w0 else 0.0
+
+    def _run(self) -> None:
+        dt_wall = self.twin.dt / self.time_scale
+        due = time.perf_counter()
+        try:
+            while not self._stop.is_set():
+                self.twin.step()
+                self.steps += 1
+                if self.on_step is not None:
+                    self.on_step(self.twin)
+                now = time.perf_counter()
+                self._last_step_wall = now
+                self._marks.append((now, self.twin.sim.time))
+                if len(self._marks) > self._window:
+                    del self._marks[0]
+                due += dt_wall
+                lag = now - due
+                if lag > self.max_lag_s:
+                    self.overruns += 1
+                    due = now
+                elif lag < 0:
+                    self._stop.wait(-lag)
+        except BaseException as err:  # the server reports it; the thread must not vanish
+            self.error = err
+            raise

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from server import commands as cmd
 from server.arm_phase import ArmPhase, ArmPlanError, ArmStep
+from server.command_ticket import ACCEPTED, CommandResult, CommandTicket, refused
 from server.control.arm_ik import ArmKinematics
 from server.control.arm_scheduler import MODE_OFF
 from server.control.drive_controller import DriveController, DriveOutput
@@ -111,7 +112,7 @@ class Twin:
         self.layout = FrameLayout(MISSION_COLUMNS)
         self.log = TelemetryLog(self.layout)
         self._frame = self.layout.new_frame()
-        self._commands: queue.SimpleQueue[cmd.Command] = queue.SimpleQueue()
+        self._commands: queue.SimpleQueue[CommandTicket] = queue.SimpleQueue()
         self._path = path.copy()
         self._path.flags.writeable = False
         self._path_version = 1
@@ -128,9 +129,14 @@ class Twin:
         self._snapshot = self._make_snapshot()
 
     # -- the public surface ----------------------------------------------------------------
-    def submit(self, command: cmd.Command) -> None:
-        """Queue a command (any thread); it takes effect at the start of the next step."""
-        self._commands.put(command)
+    def submit(self, command: cmd.Command) -> CommandTicket:
+        """Queue a command (any thread); it takes effect at the start of the next step.
+
+        The ticket tells, once applied, whether it was accepted or refused (and why).
+        """
+        ticket = CommandTicket(command)
+        self._commands.put(ticket)
+        return ticket
 
     @property
     def snapshot(self) -> Snapshot:
@@ -275,12 +281,13 @@ class Twin:
     def _drain_commands(self) -> None:
         while True:
             try:
-                command = self._commands.get_nowait()
+                ticket = self._commands.get_nowait()
             except queue.Empty:
                 return
-            self._apply(command)
+            ticket.complete(self._apply(ticket.command))
 
-    def _apply(self, command: cmd.Command) -> None:
+    def _apply(self, command: cmd.Command) -> CommandResult:
+        mode = self._mode
         match command:
             case cmd.SetPath(waypoints=w):
                 self._path = w.copy()
@@ -290,30 +297,49 @@ class Twin:
             case cmd.SetSpeed(speed_mps=v):
                 self._v_set = v
             case cmd.StartMission():
-                if self._mode in (Mode.IDLE, Mode.DONE, Mode.FAILED):
-                    self._mode = Mode.DRIVING
-                    self._t0 = self.sim.time
-                    self._failure = None
-                    self.drive_arrived = False
-                    self._still_since = None
-                    self.drive.reset()
-                    self.servo.reset()
+                if mode not in (Mode.IDLE, Mode.DONE, Mode.FAILED):
+                    return refused("mission_active", f"a mission is already {mode.value}")
+                self._start_driving()
             case cmd.PauseMission():
-                if self._mode is Mode.DRIVING:
-                    self._mode = Mode.PAUSED
-                    self.drive.profile.reset()
-                    self.drive.speed_filter.reset()
+                if mode is not Mode.DRIVING:
+                    return refused("not_driving", f"only a driving rover can pause ({mode.value})")
+                self._mode = Mode.PAUSED
+                self.drive.profile.reset()
+                self.drive.speed_filter.reset()
             case cmd.ResumeMission():
-                if self._mode is Mode.PAUSED:
-                    self._mode = Mode.DRIVING
+                if mode is not Mode.PAUSED:
+                    return refused("not_paused", f"nothing to resume ({mode.value})")
+                self._mode = Mode.DRIVING
             case cmd.StopMission():
-                if self._mode in (Mode.DRIVING, Mode.PAUSED):
-                    self._mode = Mode.IDLE
+                if mode not in (Mode.DRIVING, Mode.PAUSED, Mode.ARM):
+                    return refused("not_active", f"no mission to stop ({mode.value})")
+                self._mode = Mode.IDLE
             case cmd.ResetMission():
                 self._place_at_start()
             case cmd.StartPickup():
-                if self._mode in (Mode.IDLE, Mode.DONE) and self.arm.scheduler is None:
-                    self._begin_arm(self.sim.time)
+                return self._request_pickup()
+        return ACCEPTED
+
+    def _start_driving(self) -> None:
+        self._mode = Mode.DRIVING
+        self._t0 = self.sim.time
+        self._failure = None
+        self.drive_arrived = False
+        self._still_since = None
+        self.drive.reset()
+        self.servo.reset()
+
+    def _request_pickup(self) -> CommandResult:
+        """Start the arm phase now, if the rover stands still and the arm is free."""
+        snap = self._snapshot
+        if self._mode in (Mode.DRIVING, Mode.PAUSED) or abs(snap["v"]) > REST_SPEED_MPS * 10:
+            return refused("rover_moving", "the rover must be stopped before the arm moves")
+        if self._mode is Mode.ARM or self.arm.scheduler is not None:
+            return refused("arm_busy", "the arm has already run in this mission; reset first")
+        if self.sample_xy is None:
+            return refused("no_sample", "this scenario has no sample to pick")
+        self._begin_arm(self.sim.time)
+        return ACCEPTED
 
     def _place_at_start(self) -> None:
         x, y, yaw = start_pose(self.scenario, self._path, self._path_from_user)
