@@ -29,22 +29,27 @@ from __future__ import annotations
 import math
 import os
 import tempfile
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from server.control.arm_layout import _closed_form_starts, _find_layout, _reach_bound
+from server.control.ik_solution import (
+    _MAX_SECONDARY_STEP_RAD,
+    _badness,
+    _failure_reason,
+    _limit_step,
+    _task_step,
+)
+from server.control.ik_solution import IkResult as IkResult
+from server.control.rotations import _vec
+from server.control.rotations import quat_wxyz_to_xyzw as quat_wxyz_to_xyzw
+from server.control.rotations import quat_xyzw_to_wxyz as quat_xyzw_to_wxyz
+
 FloatArray = NDArray[np.float64]
 
-_LAYOUT = ("JointModelRZ", "JointModelRY", "JointModelRY", "JointModelRY", "JointModelRZ")
-"""Joint types q1 … q5 of the arm layout the closed-form starts assume (q6 is RY)."""
-_MAX_STEP_RAD = 0.5
-"""Largest change of any joint in one iteration [rad] (keeps far-off starts tame)."""
-_SECONDARY_DAMPING = 0.05
-_MAX_SECONDARY_STEP_RAD = 0.1
-"""Damping λ and per-iteration cap [rad] of the orientation step under position priority."""
 _POSTURE_GAIN = 0.5
 _POSTURE_TOL_RAD = 1e-4
 _NULL_RCOND = 1e-4
@@ -59,27 +64,6 @@ _PROGRESS = 1e-3
 """An attempt is abandoned after this many iterations without shrinking its error by 0.1 %."""
 _RANDOM_SEED = 20240601
 """Seed of the restarts' generator: the same call gives the same answer."""
-
-
-def _vec(value: ArrayLike, n: int, what: str) -> FloatArray:
-    arr = np.asarray(value, dtype=np.float64).reshape(-1)
-    if arr.shape != (n,):
-        raise ValueError(f"{what} needs {n} values, got shape {np.shape(value)}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
-    return arr
-
-
-def quat_xyzw_to_wxyz(q: ArrayLike) -> FloatArray:
-    """Pinocchio/Eigen order (x, y, z, w) → ours and MuJoCo's (w, x, y, z)."""
-    x, y, z, w = _vec(q, 4, "quaternion")
-    return np.array([w, x, y, z])
-
-
-def quat_wxyz_to_xyzw(q: ArrayLike) -> FloatArray:
-    """Ours and MuJoCo's order (w, x, y, z) → Pinocchio/Eigen order (x, y, z, w)."""
-    w, x, y, z = _vec(q, 4, "quaternion")
-    return np.array([x, y, z, w])
 
 
 def rotation_from_wxyz(q: ArrayLike) -> FloatArray:
@@ -107,68 +91,6 @@ def rotation_angle(r_a: ArrayLike, r_b: ArrayLike) -> float:
     return float(np.linalg.norm(pin.log3(a @ b.T)))
 
 
-def _rot_y(a: float) -> FloatArray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rot_z(a: float) -> FloatArray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
-
-
-def _limit_step(dq: FloatArray, limit: float) -> FloatArray:
-    """``dq`` scaled down so that no joint moves more than ``limit`` [rad]."""
-    biggest = float(np.max(np.abs(dq)))
-    return dq * (limit / biggest) if biggest > limit else dq
-
-
-def _dls(jac: FloatArray, err: FloatArray, damping: float) -> FloatArray:
-    """Damped least-squares step Jᵀ (J Jᵀ + λ² I)⁻¹ e."""
-    gram = jac @ jac.T + (damping * damping) * np.eye(jac.shape[0])
-    step: FloatArray = jac.T @ np.linalg.solve(gram, err)
-    return step
-
-
-@dataclass(frozen=True)
-class IkResult:
-    """Outcome of :meth:`ArmKinematics.solve`.
-
-    Attributes:
-        q: joint angles [rad], within the limits (the closest attempt when not converged).
-        converged: the tolerances were met (position only, when ``orientation_weight`` < 1).
-        position_error_m: distance from the end effector to the target [m].
-        orientation_error_rad: rotation angle between the end effector and the target
-            orientation [rad]; NaN when no orientation was given.
-        iterations: iterations run over all attempts (0 when the reach check refused).
-        reason: why it did not converge; None when it did.
-    """
-
-    q: FloatArray
-    converged: bool
-    position_error_m: float
-    orientation_error_rad: float
-    iterations: int
-    reason: str | None
-
-
-@dataclass(frozen=True)
-class _Layout:
-    """Lengths of the Z-Y-Y-Y-Z-Y arm (links along their x axes) [m]."""
-
-    shoulder_x: float
-    shoulder_z: float
-    upper: float
-    fore: float
-    wrist1: float
-    wrist2: float
-    tool: float
-
-
 class ArmKinematics:
     """Kinematics of the arm between its base (mount) frame and one end-effector frame."""
 
@@ -189,8 +111,8 @@ class ArmKinematics:
         self.lower.flags.writeable = False
         self.upper.flags.writeable = False
         self.joint_names: tuple[str, ...] = tuple(str(n) for n in list(model.names)[1:])
-        self._layout = self._find_layout()
-        self.reach_m: float = self._reach_bound()
+        self._layout = _find_layout(model, self._fid)
+        self.reach_m: float = _reach_bound(self._layout)
         """Largest distance from the shoulder (q2's axis point) to the end effector [m]."""
 
     @classmethod
@@ -205,42 +127,7 @@ class ArmKinematics:
             os.unlink(path)
         return cls(model, ee_frame)
 
-    # --- layout and reach ------------------------------------------------------------------
-
-    def _find_layout(self) -> _Layout | None:
-        """The arm's lengths when it has the expected layout, else None (no closed-form starts)."""
-        model = self._model
-        frame = model.frames[self._fid]
-        types = tuple(str(model.joints[j].shortname()) for j in range(1, model.njoints))
-        if (
-            self.nq != 6
-            or types[:5] != _LAYOUT
-            or types[5] != "JointModelRY"
-            or int(frame.parentJoint) != 6
-        ):
-            return None
-        places = [model.jointPlacements[j] for j in range(1, 7)] + [frame.placement]
-        offsets = [np.asarray(p.translation, dtype=np.float64) for p in places]
-        identity = all(np.allclose(p.rotation, np.eye(3), atol=1e-9) for p in places)
-        along_x = all(abs(o[1]) < 1e-9 and abs(o[2]) < 1e-9 for o in offsets[2:])
-        base_ok = np.allclose(offsets[0], 0.0, atol=1e-9) and abs(offsets[1][1]) < 1e-9
-        if not (identity and along_x and base_ok):
-            return None
-        return _Layout(
-            shoulder_x=float(offsets[1][0]),
-            shoulder_z=float(offsets[1][2]),
-            upper=float(offsets[2][0]),
-            fore=float(offsets[3][0]),
-            wrist1=float(offsets[4][0]),
-            wrist2=float(offsets[5][0]),
-            tool=float(offsets[6][0]),
-        )
-
-    def _reach_bound(self) -> float:
-        lay = self._layout
-        if lay is None:
-            return math.inf
-        return abs(lay.upper) + abs(lay.fore) + abs(lay.wrist1) + abs(lay.wrist2) + abs(lay.tool)
+    # --- reach ----------------------------------------------------------------------------
 
     def distance_from_shoulder(self, target_pos: ArrayLike) -> float:
         """Distance from ``target_pos`` [m] to the nearest place the shoulder can be [m].
@@ -308,68 +195,6 @@ class ArmKinematics:
         arr = self._check_q(q)
         return bool(np.all(arr >= self.lower - tol) and np.all(arr <= self.upper + tol))
 
-    # --- closed-form starts ----------------------------------------------------------------
-
-    def _planar(
-        self, lay: _Layout, q1: float, wrist: FloatArray, fore: float, elbow: float
-    ) -> tuple[float, float]:
-        """q2, q3 that put the end of a two-link chain (upper, ``fore``) at ``wrist`` [m]."""
-        c, s = math.cos(q1), math.sin(q1)
-        r = c * wrist[0] + s * wrist[1] - lay.shoulder_x
-        h = wrist[2] - lay.shoulder_z
-        cos3 = (r * r + h * h - lay.upper**2 - fore**2) / (2.0 * lay.upper * fore)
-        phi = elbow * math.acos(min(1.0, max(-1.0, cos3)))
-        alpha = math.atan2(h, r) - math.atan2(
-            fore * math.sin(phi), lay.upper + fore * math.cos(phi)
-        )
-        return -alpha, -phi  # elevation up is negative q (positive q tips the link down)
-
-    def _guesses(self, p_t: FloatArray, r_t: FloatArray | None) -> list[FloatArray]:
-        """Closed-form approximate solutions (wrist offsets handled by two fixed-point passes)."""
-        lay = self._layout
-        if lay is None:
-            return []
-        out: list[FloatArray] = []
-        az = math.atan2(p_t[1], p_t[0])
-        for q1 in (az, _wrap(az + math.pi)):
-            for elbow in (1.0, -1.0):
-                if r_t is None:
-                    fore = lay.fore + lay.wrist1 + lay.wrist2 + lay.tool
-                    q2, q3 = self._planar(lay, q1, p_t, fore, elbow)
-                    out.append(np.array([q1, q2, q3, 0.0, 0.0, 0.0]))
-                    continue
-                # Wrist point q4 first guessed with the wrist straight along the tool axis.
-                wrist = p_t - (lay.wrist1 + lay.wrist2 + lay.tool) * r_t[:, 0]
-                q = np.zeros(6)
-                for _ in range(3):
-                    q2, q3 = self._planar(lay, q1, wrist, lay.fore, elbow)
-                    # Ry(q4) Rz(q5) Ry(q6) = Ry(-(q2+q3)) Rz(-q1) R_target
-                    m = _rot_y(-(q2 + q3)) @ _rot_z(-q1) @ r_t
-                    q5 = math.atan2(math.hypot(m[0, 1], m[2, 1]), m[1, 1])
-                    if math.sin(q5) > 1e-3:  # else gimbal lock: q4, q6 axes parallel
-                        q4 = math.atan2(m[2, 1], -m[0, 1])
-                        q6 = math.atan2(m[1, 2], m[1, 0])
-                    else:  # q5 ≈ 0: only q4 + q6 matters; share it
-                        q4 = q6 = 0.5 * math.atan2(m[0, 2], m[0, 0])
-                    q = np.array([q1, q2, q3, q4, q5, q6])
-                    r4 = _rot_z(q1) @ _rot_y(q2 + q3 + q4)
-                    r5 = r4 @ _rot_z(q5)
-                    wrist = p_t - lay.tool * r_t[:, 0] - lay.wrist2 * r5[:, 0]
-                    wrist = wrist - lay.wrist1 * r4[:, 0]
-                out.append(q)
-                # The same wrist with q5 on the other side (q4 + π, −q5, q6 + π).
-                out.append(q + np.array([0.0, 0.0, 0.0, math.pi, -2.0 * q[4], math.pi]))
-        return out
-
-    def _into_limits(self, q: FloatArray) -> FloatArray:
-        """``q`` with each angle moved by whole turns into its limits where it fits."""
-        out = np.empty_like(q)
-        for i, v in enumerate(q):
-            lo, hi = self.lower[i], self.upper[i]
-            inside = [c for c in (v + 2 * math.pi * k for k in (0, -1, 1, -2, 2)) if lo <= c <= hi]
-            out[i] = inside[0] if inside else _wrap(v)
-        return out
-
     # --- inverse kinematics ----------------------------------------------------------------
 
     def solve(
@@ -430,17 +255,7 @@ class ArmKinematics:
         rng = np.random.default_rng(_RANDOM_SEED)
         starts = [q0]
         if closed_form_starts:
-            guesses = [self._into_limits(g) for g in self._guesses(p_t, r_t)]
-            # Guesses that fit the limits first: a clamped one starts off its own solution.
-            fits = [
-                bool(np.all(np.abs(np.clip(g, self.lower, self.upper) - g) < 1e-9)) for g in guesses
-            ]
-            starts += [g for g, ok in zip(guesses, fits, strict=True) if ok]
-            starts += [
-                np.clip(g, self.lower, self.upper)
-                for g, ok in zip(guesses, fits, strict=True)
-                if not ok
-            ]
+            starts += _closed_form_starts(self._layout, p_t, r_t, self.lower, self.upper)
         starts += [rng.uniform(self.lower, self.upper) for _ in range(max(0, restarts))]
         best: IkResult | None = None
         total = 0
@@ -463,7 +278,7 @@ class ArmKinematics:
             if res.converged:
                 best = res
                 break
-            if best is None or self._badness(res, mode) < self._badness(best, mode):
+            if best is None or _badness(res, mode) < _badness(best, mode):
                 best = res
         assert best is not None
         reason = best.reason
@@ -485,12 +300,6 @@ class ArmKinematics:
         return IkResult(
             q.copy(), converged, float(np.linalg.norm(p_t - pos)), e_rot, iterations, reason
         )
-
-    @staticmethod
-    def _badness(res: IkResult, mode: str) -> float:
-        if mode == "pose":
-            return res.position_error_m + res.orientation_error_rad
-        return res.position_error_m
 
     def _descend(
         self,
@@ -565,21 +374,7 @@ class ArmKinematics:
                 if phase != "prioritised":
                     break
                 phase, best_err, since_best = "polish", math.inf, 0
-            if phase in ("position", "polish"):
-                dq = _dls(jp, e_pos, damping)
-            elif phase == "pose":
-                dq = _dls(
-                    np.vstack([jp, weight * jo]), np.concatenate([e_pos, weight * e_rot]), damping
-                )
-            else:  # position first, orientation in the position task's null space
-                dq1 = _limit_step(_dls(jp, e_pos, damping), _MAX_STEP_RAD)
-                null_p = np.eye(self.nq) - np.linalg.pinv(jp, rcond=1e-6) @ jp
-                # The secondary step is damped more and capped on its own: where the
-                # orientation cannot be met it would otherwise grow large and dwarf the
-                # position step under the common cap.
-                dq2 = _dls(jo @ null_p, e_rot - jo @ dq1, max(damping, _SECONDARY_DAMPING))
-                dq = dq1 + _limit_step(dq2, _MAX_SECONDARY_STEP_RAD)
-            step = _limit_step(dq, _MAX_STEP_RAD)
+            step = _task_step(phase, jp, jo, e_pos, e_rot, weight, damping)
             with_posture = q + step + _limit_step(_POSTURE_GAIN * posture, _MAX_SECONDARY_STEP_RAD)
             # The pull toward the seed only where it keeps every joint inside its limits: a
             # clamped pull is no longer a null-space motion and would fight the task.
@@ -587,16 +382,14 @@ class ArmKinematics:
             posture_blocked = not inside
             q = with_posture if inside else np.clip(q + step, self.lower, self.upper)
 
-        parts = [f"position error {e_pos_n:.3g} m"]
-        if r_t is not None:
-            parts.append(f"orientation error {e_rot_n:.3g} rad")
-        stop = "no progress" if since_best >= _STALL_ITERATIONS else "the iteration budget"
-        reason = f"did not converge: {', '.join(parts)} after {it} iterations ({stop})"
-        at_limit = [
-            name
-            for name, v, lo, hi in zip(self.joint_names, q, self.lower, self.upper, strict=True)
-            if v <= lo + 1e-9 or v >= hi - 1e-9
-        ]
-        if at_limit:
-            reason += f", at the limit of {', '.join(at_limit)}"
+        reason = _failure_reason(
+            e_pos_n,
+            None if r_t is None else e_rot_n,
+            it,
+            since_best >= _STALL_ITERATIONS,
+            q,
+            self.joint_names,
+            self.lower,
+            self.upper,
+        )
         return IkResult(q, False, e_pos_n, e_rot_n, it, reason)

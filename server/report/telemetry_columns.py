@@ -1,0 +1,112 @@
+"""The telemetry the figures read: column names, the columns each figure needs, and checks.
+
+Input telemetry maps a column name to a 1-D float array with one entry per control step; all
+columns have the same length. The ``phase`` column holds the mission phase codes below.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+Telemetry = Mapping[str, NDArray[np.float64]]
+FloatArray = NDArray[np.float64]
+
+PHASE_IDLE: Final = 0
+PHASE_DRIVING: Final = 1
+PHASE_ARM: Final = 2
+PHASE_DONE: Final = 3
+PHASE_FAILED: Final = 4
+PHASE_NAMES: Final[Mapping[int, str]] = {
+    PHASE_IDLE: "idle",
+    PHASE_DRIVING: "driving",
+    PHASE_ARM: "arm",
+    PHASE_DONE: "done",
+    PHASE_FAILED: "failed",
+}
+
+CORNERS: Final = ("LF", "RF", "LB", "RB")
+"""Steering corners, in the project's corner order (also the 2×2 subplot order)."""
+WHEELS: Final = ("LF", "LM", "LB", "RF", "RM", "RB")
+"""Wheels, in the project's wheel order (left row then right row of the 2×3 subplots)."""
+JOINTS: Final = tuple(f"q{i}" for i in range(1, 7))
+
+CORE_COLUMNS: Final = ("t", "x", "y")
+"""Columns :func:`write_all_plots` cannot do without."""
+
+_STEER: Final = tuple(f"steer_{c}" for c in CORNERS)
+_OMEGA: Final = tuple(f"omega_{w}" for w in WHEELS)
+_TAU_DRIVE: Final = tuple(f"tau_drive_{w}" for w in WHEELS)
+_TAU_STEER: Final = tuple(f"tau_steer_{c}" for c in CORNERS)
+_SUSPENSION: Final = ("rocker_L", "rocker_R", "bogie_L", "bogie_R")
+_ATTITUDE: Final = ("roll", "pitch", "yaw")
+_EE: Final = ("ee_x", "ee_y", "ee_z")
+_TAU_ARM: Final = tuple(f"tau_{q}" for q in JOINTS)
+
+ARM_COLUMNS: Final = (*JOINTS, *_TAU_ARM, *_EE)
+"""Arm columns; the arm figures are skipped when theirs are absent."""
+
+# Required columns of each figure (``*_cmd`` companions are drawn when present).
+_NEEDS: Final[Mapping[str, tuple[str, ...]]] = {
+    "path_xy": ("x", "y"),
+    "steering": ("t", *_STEER),
+    "wheel_speeds": ("t", *_OMEGA),
+    "chassis_speed": ("t", "v", "yaw_rate"),
+    "attitude": ("t", *_ATTITUDE),
+    "suspension": ("t", *_SUSPENSION),
+    "torques": ("t", *_TAU_DRIVE, *_TAU_STEER),
+    "cross_track": ("t", "cross_track"),
+    "arm_ee_path": _EE,
+    "arm_joints": ("t", *JOINTS),
+    "arm_torques": ("t", *_TAU_ARM),
+}
+_ARM_FIGURES: Final = frozenset({"arm_ee_path", "arm_joints", "arm_torques"})
+
+
+def _require(telemetry: Telemetry, columns: Sequence[str], figure: str) -> None:
+    """Raise :class:`KeyError` naming every column of ``columns`` missing from ``telemetry``."""
+    missing = [c for c in columns if c not in telemetry]
+    if missing:
+        raise KeyError(f"{figure}: telemetry lacks column(s) {', '.join(map(repr, missing))}")
+
+
+def _has(telemetry: Telemetry, columns: Sequence[str]) -> bool:
+    return all(c in telemetry for c in columns)
+
+
+def _n_rows(telemetry: Telemetry) -> int:
+    """Validate that every column is 1-D and of one length; return that length."""
+    if not telemetry:
+        raise ValueError("telemetry is empty")
+    n: int | None = None
+    first = ""
+    for name, values in telemetry.items():
+        arr = np.asarray(values)
+        if arr.ndim != 1:
+            raise ValueError(f"telemetry column {name!r} must be 1-D, got shape {arr.shape}")
+        if n is None:
+            n, first = arr.shape[0], name
+        elif arr.shape[0] != n:
+            raise ValueError(
+                f"telemetry column {name!r} has {arr.shape[0]} rows, "
+                f"but {first!r} has {n}; all columns must have the same length"
+            )
+    assert n is not None
+    if n == 0:
+        raise ValueError("telemetry has no rows")
+    return n
+
+
+def _col(telemetry: Telemetry, name: str) -> FloatArray:
+    """A float view (or copy) of a column; never written to."""
+    return np.asarray(telemetry[name], dtype=np.float64)
+
+
+def _phase_codes(telemetry: Telemetry) -> NDArray[np.int64] | None:
+    if "phase" not in telemetry:
+        return None
+    phase = _col(telemetry, "phase")
+    return np.where(np.isfinite(phase), np.rint(phase), -1.0).astype(np.int64)
