@@ -178,8 +178,7 @@ class Twin:
     def step(self) -> None:
         """Advance the twin by one control period (simulation thread only)."""
         self._drain_commands()
-        s = self.sim.sense()
-        a = self.sim.arm_reading()
+        s, a = self.sim.read()
         parked = self._mode is not Mode.DRIVING or self._still_since is not None
         if parked:
             self.arm.observe(a.camera_pos)  # the camera looks once the rover stands still

@@ -29,7 +29,7 @@ PLACEMENT_CLEARANCE_M = 0.03
 
 PARKED_NOSLIP_ITERATIONS = 5
 """No-slip solver passes per step while the rover is parked (see ``RoverSim.set_parked``)."""
-GROUSER_CULL_EVERY = 2
+GROUSER_CULL_EVERY = 4
 """Control periods between refreshes of the active grouser set."""
 GROUSER_CULL_MARGIN_M = 0.02
 """Grousers up to this height above their axle stay active [m]."""
@@ -165,6 +165,8 @@ class RoverSim:
         self._axle_z_index = ids.grouser_wheel_body * 3 + 2
         self._grouser_active = np.empty(len(ids.grouser_geoms), dtype=self._geom_contype.dtype)
         self._xpos_flat = d.xpos.reshape(-1)
+        self._gather_q = np.concatenate([ids.steer_qpos, ids.suspension_qpos, ids.arm_qpos])
+        self._gather_v = np.concatenate([ids.steer_dof, ids.drive_dof, ids.arm_dof])
 
     # -- placement -------------------------------------------------------------------------
     def place(
@@ -241,8 +243,18 @@ class RoverSim:
     # -- the control interface -------------------------------------------------------------
     def sense(self) -> RoverSense:
         """Read pose, speeds, joint encoders and wheel contacts (copies)."""
+        return self.read()[0]
+
+    def read(self) -> tuple[RoverSense, ArmReading]:
+        """Everything the controllers read in one control step: the rover and the arm.
+
+        The joint encoders of both come from two gathers (angles, rates) into fresh arrays;
+        the fields are views of those.
+        """
         ids = self.ids
         q, vel = self._qpos, self._qvel
+        qs = q[self._gather_q]
+        vs = vel[self._gather_v]
         a, b = ids.free_qpos, ids.free_dof
         x, y, z, w, qx, qy, qz = q[a : a + 7].tolist()
         vx, vy, vz, wx, wy, wz = vel[b : b + 6].tolist()
@@ -259,7 +271,7 @@ class RoverSim:
             + 2 * (qy * qz + w * qx) * wy
             + (1 - 2 * (qx * qx + qy * qy)) * wz
         )
-        return RoverSense(
+        rover = RoverSense(
             t=float(self.data.time),
             x=x,
             y=y,
@@ -269,12 +281,13 @@ class RoverSim:
             yaw=yaw,
             v=v,
             yaw_rate=yaw_rate,
-            steer=q[ids.steer_qpos],
-            steer_rate=vel[ids.steer_dof],
-            omega=vel[ids.drive_dof],
-            suspension=q[ids.suspension_qpos],
+            steer=qs[0:4],
+            steer_rate=vs[0:4],
+            omega=vs[4:10],
+            suspension=qs[4:9],
             contact=self.wheel_contacts(),
         )
+        return rover, self._arm_reading(qs[9:15], vs[10:16])
 
     def wheel_contacts(self) -> NDArray[np.bool_]:
         """Per wheel (wheel order): does any of its geoms touch the terrain now."""
@@ -313,7 +326,7 @@ class RoverSim:
         Ground above a wheel's axle is a step higher than R_w, which the paths never hold;
         the lower half of each wheel carries every contact, and MuJoCo skips half the
         grouser–terrain pairs. A grouser at axle height must turn 90° before it reaches the
-        bottom of its wheel; a wheel turns < 0.25 rad in GROUSER_CULL_EVERY control periods,
+        bottom of its wheel; a wheel turns < 0.5 rad in GROUSER_CULL_EVERY control periods,
         so refreshing the set that often (with a margin of GROUSER_CULL_MARGIN_M above the
         axle) never misses a contact with ground below the axles.
         """
@@ -325,6 +338,9 @@ class RoverSim:
 
     def arm_reading(self) -> ArmReading:
         """Arm encoders, gravity torques, end effector and camera (arm-base frame)."""
+        return self._arm_reading(self._qpos[self.ids.arm_qpos], self._qvel[self.ids.arm_dof])
+
+    def _arm_reading(self, q: NDArray[np.float64], qd: NDArray[np.float64]) -> ArmReading:
         ids = self.ids
         mount = ids.arm_mount_body
         rot = self._xmat[mount].reshape(3, 3)
@@ -333,8 +349,8 @@ class RoverSim:
         adr = ids.camera_pos_adr
         eq = self._eq_active
         return ArmReading(
-            q=self._qpos[ids.arm_qpos],
-            qd=self._qvel[ids.arm_dof],
+            q=q,
+            qd=qd,
             bias=self._bias[ids.arm_dof],
             ee_pos=(ee_world - self._xpos[mount]) @ rot,
             camera_pos=self._sensordata[adr : adr + 3].copy(),
