@@ -53,6 +53,8 @@ REST_TIME_S = 1.0
 _NO_WARNINGS: Mapping[str, int] = MappingProxyType({})
 
 N_MOTORS_ROVER = N_WHEELS + N_CORNERS
+_LOGGED_MODES = frozenset({Mode.DRIVING, Mode.PAUSED, Mode.ARM})
+"""The log keeps the current mission: rows while it is active, and the row where it ended."""
 """Motor order: drive wheels, steered corners, then the arm joints."""
 
 _PHASE_OF_MODE = {
@@ -100,6 +102,7 @@ class Twin:
         self.sim.arm_home_q = self.arm_home_q
         self._arm_hold = self.arm_home_q.copy()
         self._arm_step: ArmStep | None = None
+        self._logged_last = False
         self._zero6 = np.zeros(6)
         self._arm_qd_cmd = self._zero6
         self._still_since: float | None = None
@@ -320,6 +323,7 @@ class Twin:
         return ACCEPTED
 
     def _start_driving(self) -> None:
+        self.log.clear()  # a new mission: its own telemetry
         self._mode = Mode.DRIVING
         self._t0 = self.sim.time
         self._failure = None
@@ -383,7 +387,9 @@ class Twin:
             q_cmd=self._arm_hold if step is None else step.command.q_cmd,
             arm_mode=MODE_OFF if step is None else step.command.mode,
         )
-        self.log.append(self._frame)
+        if self._mode in _LOGGED_MODES or self._logged_last:
+            self.log.append(self._frame)  # the current mission, and the row where it ended
+        self._logged_last = self._mode in _LOGGED_MODES
 
     def _make_snapshot(self) -> Snapshot:
         frame = self._frame.copy()

@@ -98,8 +98,17 @@ def test_snapshot_is_immutable(twin: Twin) -> None:
     assert twin.snapshot.seq > snap.seq
 
 
-def test_one_row_per_control_step(twin: Twin) -> None:
+def test_one_row_per_control_step_of_the_mission(twin: Twin) -> None:
+    steps(twin, 20)
+    assert len(twin.log) == 0, "an idle rover logs nothing"
+    twin.submit(cmd.StartMission())
     steps(twin, 30)
     t = twin.log.columns()["t"]
     assert len(t) == 30
     np.testing.assert_allclose(np.diff(t), twin.dt, atol=1e-9)
+    twin.submit(cmd.StopMission())
+    steps(twin, 10)
+    assert len(twin.log) == 31, "the row where the mission ended, then nothing"
+    twin.submit(cmd.StartMission())
+    steps(twin, 5)
+    assert len(twin.log) == 5, "a new mission has its own telemetry"
