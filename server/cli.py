@@ -1,4 +1,5 @@
-"""The command line: ``rovertwin run SCENARIO [--path FILE] [--speed V] [--report DIR]``.
+"""The command line: ``rovertwin run SCENARIO [--path FILE] [--speed V] [--report DIR]``
+and ``rovertwin serve [SCENARIO] [--host H] [--port P] [--time-scale S]``.
 
 Bad input (unknown scenario, unreadable path file, out-of-range speed) is one line on stderr
 and exit code 2; a mission that fails exits 1; success exits 0.
@@ -28,6 +29,7 @@ from server.report.video import StateRecorder, VideoUnavailableError, render_vid
 from server.report.writer import write_report
 from server.runner import HeadlessResult, run_headless
 from server.scenario import ScenarioError, load_scenario
+from server.settings import SettingsError
 from server.sim.terrain import TerrainError
 from server.twin import Twin
 
@@ -81,6 +83,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     run.add_argument("--no-video", action="store_true", help="skip the mission.mp4 animation")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    serve = sub.add_parser("serve", help="serve the twin in real time over HTTP (REST + WebSocket)")
+    serve.add_argument("scenario", nargs="?", help="scenario name or a .toml file (default: path1)")
+    serve.add_argument("--host", help="interface to listen on (default: 127.0.0.1)")
+    serve.add_argument("--port", help="TCP port (default: 8000)")
+    serve.add_argument(
+        "--time-scale", help="simulated seconds per wall second, in (0, 100] (default: 1.0)"
+    )
     return parser
 
 
@@ -173,6 +182,23 @@ def _summary(metrics: dict[str, object], out_dir: Path) -> None:
     print(f"report written to {out_dir}")
 
 
+def _serve(args: argparse.Namespace) -> int:
+    """``rovertwin serve``: the twin in real time behind the REST API (one uvicorn worker)."""
+    from server.api.serve import serve
+
+    try:
+        return serve(
+            {
+                "scenario": args.scenario,
+                "host": args.host,
+                "port": args.port,
+                "time_scale": args.time_scale,
+            }
+        )
+    except (SettingsError, ScenarioError) as err:
+        raise InputError(str(err)) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``rovertwin`` console script."""
     try:
@@ -182,6 +208,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "serve":
+            return _serve(args)
     except InputError as err:
         print(f"rovertwin: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,0 +1,74 @@
+"""``create_app(settings)``: the FastAPI application of the twin server.
+
+Nothing is built at import time. The app's lifespan loads the scenario, builds the twin and
+starts its real-time loop; shutdown stops the loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+import anyio.to_thread
+from fastapi import FastAPI
+
+from server.scenario import load_scenario
+from server.settings import Settings
+
+from . import mission, path, scenarios, state, telemetry
+from .errors import install_error_handlers
+from .host import TwinHost
+from .limits import BodyLimitMiddleware
+
+API_VERSION = "0.1.0"
+
+_TAGS = [
+    {"name": "state", "description": "Liveness and the twin's latest state."},
+    {"name": "mission", "description": "Commands: answered once the simulation applied them."},
+    {"name": "path", "description": "The desired path."},
+    {"name": "scenarios", "description": "Scenarios that can be loaded."},
+    {"name": "telemetry", "description": "Telemetry frames: JSON, CSV and a WebSocket."},
+]
+
+_DESCRIPTION = """\
+A digital twin of a Mars rover (MuJoCo) that drives a path, stops and picks a sample.
+
+Units are SI and radians. Every error is `{"code", "message", "field"}`: `field` is the
+dotted name of the offending input (`speed_mps`, `waypoints.3`) or null. JSON bodies must be
+sent with `Content-Type: application/json`; NaN and Infinity are refused, and so are unknown
+fields.
+
+Live telemetry: the WebSocket `/api/telemetry/ws?fields=t,x,y` sends the latest frame as a
+JSON object (`seq` and the chosen columns, as the rows of `GET /api/telemetry`) at the
+server's `telemetry_ws_hz`.
+"""
+
+
+def create_app(settings: Settings) -> FastAPI:
+    """The API for ``settings``; run it with its lifespan (uvicorn, or ``with TestClient``)."""
+    host = TwinHost(settings.time_scale)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        scenario = await anyio.to_thread.run_sync(load_scenario, settings.scenario)
+        await anyio.to_thread.run_sync(host.load, scenario)
+        try:
+            yield
+        finally:
+            await anyio.to_thread.run_sync(host.stop)
+
+    app = FastAPI(
+        title="rovertwin",
+        version=API_VERSION,
+        description=_DESCRIPTION,
+        openapi_tags=_TAGS,
+        lifespan=lifespan,
+        form_limits={"max_fields": 4, "max_files": 1, "max_part_size": 1024},
+    )
+    app.state.settings = settings
+    app.state.host = host
+    install_error_handlers(app)
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    for module in (state, mission, path, scenarios, telemetry):
+        app.include_router(module.router)
+    return app

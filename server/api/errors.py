@@ -1,0 +1,180 @@
+"""Every error the API answers, as one JSON shape: ``{"code", "message", "field"}``.
+
+``code`` is machine-readable (``invalid_path``, ``mission_active``…), ``message`` one sentence
+for people, ``field`` the dotted name of the offending input (``speed_mps``,
+``waypoints.3`` for the fourth waypoint, ``file``) or null. No handler echoes the request's
+input back, and none lets a traceback out.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from typing import Any, Final
+
+from fastapi import FastAPI, Request, WebSocket
+from fastapi.exceptions import RequestValidationError, WebSocketRequestValidationError
+from fastapi.responses import JSONResponse, Response
+from pydantic import BaseModel, ConfigDict, Field
+from starlette import status
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from server.path_files import PathError
+
+from .host import SimUnavailableError
+
+log = logging.getLogger("rovertwin.api")
+
+_HTTP_CODES: Final[Mapping[int, str]] = {
+    400: "bad_request",
+    404: "not_found",
+    405: "method_not_allowed",
+    413: "body_too_large",
+    415: "unsupported_media_type",
+}
+
+_VALIDATION_CODES: Final[Mapping[str, str]] = {
+    "json_invalid": "invalid_json",
+    "extra_forbidden": "unknown_field",
+    "missing": "missing_field",
+    "finite_number": "not_finite",
+}
+
+_LOCATIONS: Final = ("body", "query", "path", "header", "cookie")
+
+
+class ErrorBody(BaseModel):
+    """The body of every 4xx/5xx answer."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    code: str = Field(description="Machine-readable reason, e.g. `invalid_path`, `not_driving`.")
+    message: str = Field(description="One sentence for people.")
+    field: str | None = Field(
+        description="Dotted name of the offending input (`waypoints.3`, `speed_mps`) or null."
+    )
+
+
+class ApiError(Exception):
+    """An error to answer as ``ErrorBody`` with ``status``."""
+
+    def __init__(self, status_code: int, code: str, message: str, field: str | None = None):
+        super().__init__(message)
+        self.status_code = status_code
+        self.code = code
+        self.message = message
+        self.field = field
+
+
+def error_response(
+    status_code: int, code: str, message: str, field: str | None = None
+) -> JSONResponse:
+    """The JSON response of an error."""
+    body = ErrorBody(code=code, message=message, field=field)
+    return JSONResponse(body.model_dump(), status_code=status_code)
+
+
+def responses(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses=`` entries documenting ``ErrorBody`` for these status codes."""
+    return {code: {"model": ErrorBody} for code in codes}
+
+
+def waypoint_field(field: str | None, index: int | None) -> str | None:
+    """``waypoints`` + index → ``waypoints.3``."""
+    if index is None:
+        return field
+    return f"{field or 'waypoints'}.{index}"
+
+
+def path_error(err: PathError, code: str = "invalid_path") -> ApiError:
+    """A PathError (bad waypoints, unreadable file) as a 422."""
+    return ApiError(
+        status.HTTP_422_UNPROCESSABLE_CONTENT,
+        code,
+        err.message,
+        waypoint_field(err.field, err.index),
+    )
+
+
+def _field_of(loc: Sequence[Any]) -> str | None:
+    parts = list(loc)
+    if parts and parts[0] in _LOCATIONS:
+        parts = parts[1:]
+    if len(parts) > 2 and parts[0] == "waypoints":
+        parts = parts[:2]  # waypoints.3.1 → waypoints.3: the waypoint, as PathError names it
+    return ".".join(str(p) for p in parts) or None
+
+
+def validation_body(errors: Sequence[Any]) -> ErrorBody:
+    """The first validation error, without its ``input`` (it may be huge, NaN or hostile)."""
+    if not errors:
+        return ErrorBody(code="invalid_input", message="the request is not valid", field=None)
+    # A misspelt name shows as "unknown" and "missing" at once: the unknown one says more.
+    unknown = [e for e in errors if e.get("type") == "extra_forbidden"]
+    first: Mapping[str, Any] = (unknown or list(errors))[0]
+    kind = str(first.get("type", ""))
+    loc = tuple(first.get("loc", ()))
+    code = _VALIDATION_CODES.get(kind, "invalid_input")
+    if kind == "json_invalid":
+        ctx = first.get("ctx") or {}
+        detail = ctx.get("error") if isinstance(ctx, Mapping) else None
+        reason = f" ({detail})" if isinstance(detail, str) and len(detail) < 100 else ""
+        return ErrorBody(code=code, message=f"the body is not valid JSON{reason}", field=None)
+    field = _field_of(loc)
+    if field is None and loc[:1] == ("body",):
+        message = (
+            "the request body is missing" if kind == "missing" else "the body must be a JSON object"
+        )
+        code = "missing_body" if kind == "missing" else code
+        return ErrorBody(code=code, message=message, field=None)
+    text = "unknown field" if kind == "extra_forbidden" else str(first.get("msg", "invalid"))
+    more = f" (and {len(errors) - 1} more problems)" if len(errors) > 1 else ""
+    message = f"{field}: {text}{more}" if field else f"{text}{more}"
+    return ErrorBody(code=code, message=message, field=field)
+
+
+async def _api_error(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, ApiError)
+    return error_response(exc.status_code, exc.code, exc.message, exc.field)
+
+
+async def _sim_unavailable(request: Request, exc: Exception) -> Response:
+    return error_response(status.HTTP_503_SERVICE_UNAVAILABLE, "sim_unavailable", str(exc))
+
+
+async def _validation(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, RequestValidationError)
+    body = validation_body(exc.errors())
+    return JSONResponse(body.model_dump(), status_code=status.HTTP_422_UNPROCESSABLE_CONTENT)
+
+
+async def _http(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, StarletteHTTPException)
+    code = _HTTP_CODES.get(exc.status_code, "http_error")
+    if isinstance(exc.detail, str) and len(exc.detail) <= 200:
+        message = exc.detail
+    else:
+        message = "the request cannot be served"
+    response = error_response(exc.status_code, code, message)
+    if exc.headers:
+        response.headers.update(exc.headers)
+    return response
+
+
+async def _internal(request: Request, exc: Exception) -> Response:
+    log.error("internal error on %s %s", request.method, request.url.path, exc_info=exc)
+    return error_response(500, "internal_error", "internal server error")
+
+
+async def _ws_validation(websocket: WebSocket, exc: Exception) -> None:
+    await websocket.close(code=status.WS_1008_POLICY_VIOLATION, reason="invalid request")
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Map every error to ``ErrorBody`` (validation, HTTP, ours, and unexpected ones)."""
+    app.add_exception_handler(ApiError, _api_error)
+    app.add_exception_handler(SimUnavailableError, _sim_unavailable)
+    app.add_exception_handler(RequestValidationError, _validation)
+    app.add_exception_handler(StarletteHTTPException, _http)
+    app.add_exception_handler(WebSocketRequestValidationError, _ws_validation)
+    app.add_exception_handler(Exception, _internal)

@@ -1,0 +1,274 @@
+"""The served twin: one ``Session`` (twin + runner + telemetry ring) at a time, swappable.
+
+Threading: the runner's thread is the only one that touches the twin. It calls
+``Session._on_step`` after every step, which pushes the new frame into the ring, keeps the
+mission's bookkeeping and runs the functions other threads queued with ``on_sim_thread``
+(the way a request reads ``Twin.log`` or the arm's plan safely: between two steps, on the
+thread that owns them). Request handlers read ``twin.snapshot`` (immutable) and the ring.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as FutureTimeout
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.command_ticket import CommandResult
+from server.commands import Command
+from server.mission_modes import Mode
+from server.runner import RealTimeRunner
+from server.scenario import Scenario
+from server.snapshot import Snapshot
+from server.twin import Twin
+
+from .ring import TELEMETRY_RING_ROWS, TelemetryRing
+
+T = TypeVar("T")
+
+COMMAND_TIMEOUT_S = 3.0
+"""How long a request waits for the simulation thread to apply its command [s]."""
+
+STALL_S = 0.5
+"""A loop that has not stepped for this long [s] is reported unhealthy (at time scales where
+a step is due at least every 0.25 s)."""
+
+ACTIVE_MODES = (Mode.DRIVING, Mode.PAUSED, Mode.ARM)
+
+
+class SimUnavailableError(Exception):
+    """The simulation loop did not answer (stopped, or too slow); the request gets 503."""
+
+
+@dataclass(frozen=True)
+class Applied:
+    """A command the simulation thread applied, and the first snapshot that shows it
+    (for a refused command: the snapshot current when the refusal arrived)."""
+
+    ticket_id: int
+    result: CommandResult
+    snapshot: Snapshot
+
+
+@dataclass(frozen=True)
+class MissionRecord:
+    """The current mission's telemetry and facts, copied on the simulation thread."""
+
+    columns: dict[str, NDArray[np.float64]]
+    started: bool
+    """A mission was started since the last reset (else ``columns`` is the whole log)."""
+    mode: Mode
+    wall_time_s: float
+    path: NDArray[np.float64]
+    drive_arrived: bool
+    task_waypoints: NDArray[np.float64] | None
+    mode_times: dict[str, tuple[float, float]]
+    ik_times_s: tuple[float, ...]
+    sample_stored: bool
+    sample_wanted: bool
+    speed_set_mps: float
+    warnings: dict[str, int]
+    failure_reason: str | None
+
+
+class _MissionTracker:
+    """Where the current mission is in ``Twin.log``, and its wall time (sim thread only).
+
+    A mission runs from the step that made the mode active (driving, paused, arm) to the
+    step that ended it (done, failed, or idle after a stop) included, as a headless run's log.
+    """
+
+    def __init__(self) -> None:
+        self.start_row: int | None = None
+        self.end_row: int | None = None
+        self.wall_start = 0.0
+        self.wall_end: float | None = None
+        self._mode = Mode.IDLE
+        self._rows = 0
+        self._t = -1.0
+
+    def observe(self, twin: Twin, snap: Snapshot) -> None:
+        rows = len(twin.log)
+        if rows < self._rows or snap.t < self._t:  # ResetMission cleared the log
+            self.start_row = None
+        was_active = self._mode in ACTIVE_MODES
+        active = snap.mode in ACTIVE_MODES
+        if active and not was_active:
+            self.start_row, self.end_row = max(rows - 1, 0), None
+            self.wall_start = time.monotonic()
+            self.wall_end = None
+        elif was_active and not active:
+            self.end_row = rows
+            self.wall_end = time.monotonic()
+        self._mode, self._rows, self._t = snap.mode, rows, snap.t
+
+    def wall_time_s(self) -> float:
+        if self.start_row is None:
+            return 0.0
+        end = self.wall_end if self.wall_end is not None else time.monotonic()
+        return end - self.wall_start
+
+
+class Session:
+    """One twin for one scenario, stepped in real time by its runner."""
+
+    def __init__(
+        self, scenario: Scenario, time_scale: float, ring_rows: int = TELEMETRY_RING_ROWS
+    ) -> None:
+        self.scenario = scenario
+        self.twin = Twin(scenario)
+        self.ring = TelemetryRing(len(self.twin.layout), ring_rows)
+        snap = self.twin.snapshot
+        self.ring.push(snap.seq, snap.frame)
+        self._mission = _MissionTracker()
+        self._calls: queue.SimpleQueue[tuple[Callable[[Twin], Any], Future[Any]]] = (
+            queue.SimpleQueue()
+        )
+        self.runner = RealTimeRunner(self.twin, time_scale=time_scale, on_step=self._on_step)
+
+    # -- the simulation thread ---------------------------------------------------------------
+    def _on_step(self, twin: Twin) -> None:
+        snap = twin.snapshot
+        self.ring.push(snap.seq, snap.frame)
+        self._mission.observe(twin, snap)
+        while True:
+            try:
+                fn, future = self._calls.get_nowait()
+            except queue.Empty:
+                return
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                future.set_result(fn(twin))
+            except Exception as err:  # the caller gets it; the loop goes on
+                future.set_exception(err)
+
+    # -- any thread --------------------------------------------------------------------------
+    def start(self) -> None:
+        self.runner.start()
+
+    def stop(self) -> None:
+        self.runner.stop()
+
+    def problem(self) -> str | None:
+        """Why the loop cannot serve (stopped, failed or stalled), or None when healthy."""
+        if self.runner.error is not None:
+            return f"the simulation loop failed ({type(self.runner.error).__name__})"
+        if not self.runner.running:
+            return "the simulation loop is not running"
+        if self.runner.seconds_since_step > self.stall_s:
+            return f"the simulation loop has not stepped for {self.runner.seconds_since_step:.1f} s"
+        return None
+
+    @property
+    def stall_s(self) -> float:
+        """No step for this long [s] is a stall: STALL_S, or two periods in slow motion."""
+        return max(STALL_S, 2.0 * self.twin.dt / self.runner.time_scale)
+
+    def _require_running(self) -> None:
+        if self.runner.error is not None or not self.runner.running:
+            raise SimUnavailableError(self.problem() or "the simulation loop is not running")
+
+    def on_sim_thread(self, fn: Callable[[Twin], T], timeout_s: float = COMMAND_TIMEOUT_S) -> T:
+        """Run ``fn(twin)`` on the simulation thread between two steps and return its result."""
+        self._require_running()
+        future: Future[T] = Future()
+        self._calls.put((fn, future))
+        try:
+            return future.result(timeout_s)
+        except FutureTimeout:
+            future.cancel()
+            raise SimUnavailableError("the simulation loop did not answer in time") from None
+
+    def apply(self, command: Command, timeout_s: float = COMMAND_TIMEOUT_S) -> Applied:
+        """Submit a command, wait until it was applied and for the snapshot that shows it."""
+        self._require_running()
+        deadline = time.monotonic() + timeout_s
+        ticket = self.twin.submit(command)
+        result = ticket.wait(timeout_s)
+        if result is None:
+            raise SimUnavailableError("the simulation loop did not apply the command in time")
+        if not result.accepted:
+            return Applied(ticket.id, result, self.twin.snapshot)
+        # The ticket completes at the start of a step; that step's snapshot is the first to
+        # show the command, and it is pushed after every frame older than the one seen now.
+        seen = self.ring.latest_seq
+        if not self.ring.wait_newer(seen, max(deadline - time.monotonic(), 0.05)):
+            raise SimUnavailableError("the simulation loop stopped after applying the command")
+        return Applied(ticket.id, result, self.twin.snapshot)
+
+    def mission_record(self) -> MissionRecord:
+        """The current mission's telemetry and facts (copied on the simulation thread)."""
+        return self.on_sim_thread(self._record)
+
+    def _record(self, twin: Twin) -> MissionRecord:
+        start = self._mission.start_row
+        started = start is not None and start < len(twin.log)
+        columns = twin.log.columns()
+        if started:
+            assert start is not None
+            end = self._mission.end_row
+            columns = {name: values[start:end] for name, values in columns.items()}
+        plan = twin.arm.plan
+        scheduler = twin.arm.scheduler
+        return MissionRecord(
+            columns=columns,
+            started=started,
+            mode=twin.mode,
+            wall_time_s=self._mission.wall_time_s(),
+            path=twin.path.copy(),
+            drive_arrived=twin.drive_arrived,
+            task_waypoints=None
+            if plan is None
+            else np.array([p.pos for p in plan.task], dtype=np.float64),
+            mode_times=scheduler.mode_times if scheduler is not None else {},
+            ik_times_s=tuple(plan.ik_times_s) if plan is not None else (),
+            sample_stored=twin.sample_stored(),
+            sample_wanted=twin.sample_xy is not None,
+            speed_set_mps=twin.snapshot.speed_set_mps,
+            warnings=twin.warnings,
+            failure_reason=twin.failure_reason,
+        )
+
+
+class TwinHost:
+    """Holds the current session; ``load`` replaces it (a new scenario, a fresh twin)."""
+
+    def __init__(self, time_scale: float) -> None:
+        self.time_scale = time_scale
+        self._session: Session | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def session(self) -> Session:
+        """The current session (read it once per request and use that object)."""
+        session = self._session
+        if session is None:
+            raise SimUnavailableError("the twin is not running")
+        return session
+
+    def load(self, scenario: Scenario) -> Session:
+        """Build a twin for ``scenario``, then stop the old loop and start the new one.
+
+        Building comes first: a scenario that cannot be built leaves the old session running.
+        """
+        with self._lock:
+            new = Session(scenario, self.time_scale)
+            new.start()
+            old, self._session = self._session, new
+            if old is not None:
+                old.stop()
+            return new
+
+    def stop(self) -> None:
+        """Stop the current session's loop (shutdown)."""
+        with self._lock:
+            if self._session is not None:
+                self._session.stop()

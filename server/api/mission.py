@@ -1,0 +1,148 @@
+"""Mission commands (start, pause, resume, stop, reset, pickup), the speed, the metrics."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+from starlette import status
+
+from server import commands as cmd
+from server.report.arm_metrics import arm_metrics
+from server.report.metrics import drive_metrics
+
+from .deps import JsonBody, SessionDep
+from .errors import ApiError, responses
+from .host import MissionRecord, Session
+from .models import CommandAccepted, SpeedRequest, State
+from .views import json_safe, state_of
+
+router = APIRouter(prefix="/api", tags=["mission"])
+
+_COMMAND_RESPONSES = responses(409, 503)
+
+
+def run_command(session: Session, command: cmd.Command) -> CommandAccepted:
+    """Apply a command; a refusal is 409 with the twin's code."""
+    applied = session.apply(command)
+    if not applied.result.accepted:
+        raise ApiError(
+            status.HTTP_409_CONFLICT,
+            applied.result.code or "refused",
+            applied.result.message or "the twin refused the command",
+            None,
+        )
+    return CommandAccepted(command_id=applied.ticket_id, state=state_of(applied.snapshot))
+
+
+@router.post("/mission/start", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def start(session: SessionDep) -> CommandAccepted:
+    """Start driving the path from where the rover is (409 `mission_active` if one runs)."""
+    return run_command(session, cmd.StartMission())
+
+
+@router.post("/mission/pause", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def pause(session: SessionDep) -> CommandAccepted:
+    """Brake and hold (409 `not_driving` unless driving)."""
+    return run_command(session, cmd.PauseMission())
+
+
+@router.post("/mission/resume", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def resume(session: SessionDep) -> CommandAccepted:
+    """Continue a paused mission (409 `not_paused`)."""
+    return run_command(session, cmd.ResumeMission())
+
+
+@router.post("/mission/stop", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def stop(session: SessionDep) -> CommandAccepted:
+    """End the mission: brake and go idle (409 `not_active` if none runs)."""
+    return run_command(session, cmd.StopMission())
+
+
+@router.post("/mission/reset", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def reset(session: SessionDep) -> CommandAccepted:
+    """Put the rover back at the start of the path, settled, and clear the run."""
+    return run_command(session, cmd.ResetMission())
+
+
+@router.post("/arm/pickup", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
+def pickup(session: SessionDep) -> CommandAccepted:
+    """Run the arm sequence now (409 `rover_moving`, `arm_busy` or `no_sample`)."""
+    return run_command(session, cmd.StartPickup())
+
+
+@router.put(
+    "/speed",
+    response_model=State,
+    dependencies=[JsonBody],
+    responses=responses(413, 415, 422, 503),
+)
+def put_speed(body: SpeedRequest, session: SessionDep) -> State:
+    """Set the cruise speed [m/s], within [0, the scenario's `drive.max_speed_mps`]."""
+    v_max = session.scenario.drive.max_speed_mps
+    if not 0.0 <= body.speed_mps <= v_max:
+        raise ApiError(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            "out_of_range",
+            f"speed_mps: {body.speed_mps:g} is outside [0, {v_max:g}] m/s",
+            "speed_mps",
+        )
+    applied = session.apply(cmd.SetSpeed(body.speed_mps))
+    return state_of(applied.snapshot)
+
+
+def mission_metrics(record: MissionRecord, goal_radius_m: float) -> dict[str, Any]:
+    """The metrics ``rovertwin run`` reports, from the served mission's own telemetry.
+
+    Mirrors ``server.report.writer.run_metrics`` (which reads a finished headless twin):
+    the same telemetry-derived figures, over the rows since the mission started.
+    """
+    columns = record.columns
+    metrics = drive_metrics(
+        columns,
+        record.path,
+        goal_radius_m=goal_radius_m,
+        wall_time_s=record.wall_time_s,
+        final_mode=record.mode.value,
+        arrived=record.drive_arrived,
+    )
+    metrics.update(
+        arm_metrics(
+            columns,
+            record.task_waypoints,
+            record.mode_times,
+            record.ik_times_s,
+            record.sample_stored,
+        )
+    )
+    metrics["mission_time_s"] = metrics["sim_time_s"]
+    metrics["mission_success"] = bool(
+        record.mode.value == "done"
+        and metrics["reached_goal"]
+        and (metrics["sample_stored"] or not record.sample_wanted)
+    )
+    metrics["speed_set_mps"] = record.speed_set_mps
+    metrics["mujoco_warnings"] = record.warnings
+    metrics["failure_reason"] = record.failure_reason
+    return metrics
+
+
+@router.get(
+    "/mission/metrics",
+    response_model=dict[str, Any],
+    responses=responses(409, 503),
+)
+def metrics(session: SessionDep) -> JSONResponse:
+    """The current mission's metrics (as `rovertwin run` writes them), so far if it runs.
+
+    409 `no_mission` until a mission was started since the last reset.
+    """
+    record = session.mission_record()
+    if not record.started:
+        raise ApiError(
+            status.HTTP_409_CONFLICT, "no_mission", "no mission was started since the last reset"
+        )
+    values = mission_metrics(record, session.scenario.drive.goal_radius_m)
+    values["scenario"] = session.scenario.name
+    return JSONResponse(json_safe(values))

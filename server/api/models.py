@@ -1,0 +1,208 @@
+"""Request and response bodies of the REST API (SI units and radians, as in the telemetry).
+
+Requests are strict: unknown fields, wrong types (``"0.3"`` for a number, ``true`` for 1)
+and non-finite numbers are refused. Numbers in responses are finite or null.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, FiniteFloat
+
+from server.mission_modes import Mode
+from server.path_files import DEFAULT_MAX_POINTS
+
+Number = float | None
+"""A response number: null only if the simulation produced a non-finite value."""
+
+
+class RequestModel(BaseModel):
+    """Base of request bodies: strict types, no unknown fields."""
+
+    model_config = ConfigDict(strict=True, extra="forbid")
+
+
+class ResponseModel(BaseModel):
+    """Base of response bodies."""
+
+    model_config = ConfigDict(extra="forbid")
+
+
+# -- requests -----------------------------------------------------------------------------------
+Waypoint = Annotated[list[FiniteFloat], Field(min_length=2, max_length=2)]
+"""One waypoint ``[x, y]`` [m]."""
+
+
+class PathRequest(RequestModel):
+    """A new desired path."""
+
+    waypoints: list[Waypoint] = Field(
+        min_length=2,
+        max_length=DEFAULT_MAX_POINTS,
+        description="Waypoints `[x, y]` in world coordinates [m] (x east, y north), 2–10000, "
+        "consecutive ones distinct, all on the terrain.",
+    )
+
+
+class SpeedRequest(RequestModel):
+    """A new cruise speed."""
+
+    speed_mps: FiniteFloat = Field(
+        description="Chassis cruise speed [m/s], 0 to the scenario's `drive.max_speed_mps`."
+    )
+
+
+# -- responses ----------------------------------------------------------------------------------
+class Health(ResponseModel):
+    """Whether the simulation loop is alive and keeping time."""
+
+    status: Literal["ok", "unavailable"]
+    sim_time_s: Number = Field(description="Simulation time [s].")
+    real_time_factor: Number = Field(description="Simulated seconds per wall second, recently.")
+    seconds_since_step: Number = Field(description="Wall time since the last step [s].")
+    steps: int = Field(description="Control steps since the loop started.")
+    overruns: int = Field(description="Times the loop fell behind and dropped its backlog.")
+    reason: str | None = Field(default=None, description="Why the loop is unavailable.")
+
+
+class Pose(ResponseModel):
+    """Chassis pose in the world: position [m] and z-y-x attitude [rad]."""
+
+    x: Number
+    y: Number
+    z: Number
+    roll: Number
+    pitch: Number
+    yaw: Number
+
+
+class Speeds(ResponseModel):
+    """Chassis speed along its x axis [m/s]."""
+
+    v: Number = Field(description="Measured [m/s].")
+    v_cmd: Number = Field(description="Filtered command V_c [m/s].")
+    speed_set: Number = Field(description="Cruise speed set point [m/s].")
+
+
+class Corners(ResponseModel):
+    """One value per steered corner (corner order LF, RF, LB, RB)."""
+
+    LF: Number
+    RF: Number
+    LB: Number
+    RB: Number
+
+
+class Wheels(ResponseModel):
+    """One value per wheel (wheel order LF, LM, LB, RF, RM, RB)."""
+
+    LF: Number
+    LM: Number
+    LB: Number
+    RF: Number
+    RM: Number
+    RB: Number
+
+
+class Steering(ResponseModel):
+    """Corner steering angles [rad], counter-clockwise positive."""
+
+    actual: Corners
+    cmd: Corners
+
+
+class WheelSpeeds(ResponseModel):
+    """Wheel speeds [rad/s], positive forward."""
+
+    actual: Wheels
+    cmd: Wheels
+
+
+class ArmJoints(ResponseModel):
+    """Arm joint angles q1…q6 [rad]: the encoders and the trajectory's setpoints."""
+
+    q: list[Number]
+    q_cmd: list[Number]
+
+
+class Position(ResponseModel):
+    """A point in the world [m]."""
+
+    x: Number
+    y: Number
+    z: Number
+
+
+class State(ResponseModel):
+    """The twin's latest published state."""
+
+    seq: int = Field(description="Snapshot sequence number (grows every control step).")
+    sim_time_s: Number = Field(description="Simulation time [s].")
+    mode: Mode = Field(description="Mission mode.")
+    phase: str = Field(description="Telemetry phase: idle, driving, arm, done, failed.")
+    pose: Pose
+    speeds: Speeds
+    steering: Steering
+    wheel_speeds: WheelSpeeds
+    arm_joints: ArmJoints
+    arm_mode: str = Field(description="The arm scheduler's mode (off, home, … done, failed).")
+    grasp: str = Field(description="Where the sample is held: free, gripped, stored.")
+    sample: Position = Field(description="The sample's centre in the world [m].")
+    faults: list[str]
+    failure_reason: str | None
+    path_version: int = Field(description="Grows by one every time the path is replaced.")
+    warnings: dict[str, int] = Field(description="MuJoCo warnings so far (name → count).")
+
+
+class CommandAccepted(ResponseModel):
+    """A command the twin applied, and the state that shows it."""
+
+    command_id: int
+    status: Literal["accepted"] = "accepted"
+    state: State
+
+
+class PathBody(ResponseModel):
+    """The desired path."""
+
+    waypoints: list[list[float]] = Field(description="Waypoints `[x, y]` [m].")
+    path_version: int
+    length_m: float = Field(description="Length of the polyline [m].")
+
+
+class ScenarioInfo(ResponseModel):
+    """A scenario shipped with the server."""
+
+    name: str
+    description: str
+
+
+class ScenarioList(ResponseModel):
+    """The scenarios that can be loaded, and the one running."""
+
+    current: str
+    scenarios: list[ScenarioInfo]
+
+
+class ScenarioLoaded(ResponseModel):
+    """The scenario now running, and the fresh twin's state."""
+
+    scenario: str
+    state: State
+
+
+class TelemetryPage(ResponseModel):
+    """Frames from the telemetry ring, oldest first."""
+
+    fields: list[str] = Field(description="The columns in each row, after `seq`.")
+    rows: list[dict[str, float | str | None]] = Field(
+        description="One object per control step: `seq` and the selected columns (`phase`, "
+        "`arm_mode` and `grasp` as names)."
+    )
+    oldest_seq: int | None = Field(description="The oldest frame the ring still holds.")
+    latest_seq: int | None = Field(description="The newest frame the ring holds.")
+    gap: bool = Field(
+        description="Frames after `since` were already dropped from the ring (or the twin was "
+        "rebuilt and its seq restarted): re-sync from `oldest_seq`."
+    )

@@ -1,0 +1,138 @@
+"""The desired path: ``GET``/``PUT /api/path`` and ``POST /api/path/file`` (an upload)."""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from pathlib import Path
+from typing import Annotated, Final
+
+import numpy as np
+from fastapi import APIRouter, File, Form, UploadFile
+from numpy.typing import NDArray
+from starlette import status
+
+from server import commands as cmd
+from server.mission_setup import check_on_terrain
+from server.path_files import SUPPORTED_SUFFIXES, PathError, load_path_file, validate_waypoints
+from server.report.metrics import path_length
+
+from .deps import JsonBody, SessionDep, SettingsDep
+from .errors import ApiError, path_error, responses
+from .host import Session
+from .models import PathBody, PathRequest, State
+from .views import state_of
+
+router = APIRouter(prefix="/api", tags=["path"])
+
+_STRUCT_NAME: Final = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,62}")
+"""A MATLAB variable name."""
+_SHOWN_NAME_CHARS: Final = 60
+
+
+def replace_path(session: Session, waypoints: NDArray[np.float64]) -> State:
+    """Check validated waypoints against the terrain, then replace the path (one command)."""
+    try:
+        check_on_terrain(waypoints, session.twin.grid)
+    except PathError as err:
+        raise path_error(err, "off_terrain") from None
+    applied = session.apply(cmd.SetPath(waypoints))
+    return state_of(applied.snapshot)
+
+
+@router.get("/path", response_model=PathBody, responses=responses(503))
+def get_path(session: SessionDep) -> PathBody:
+    """The desired path and its version."""
+    snap = session.twin.snapshot
+    return PathBody(
+        waypoints=snap.path.tolist(),
+        path_version=snap.path_version,
+        length_m=path_length(snap.path),
+    )
+
+
+@router.put(
+    "/path",
+    response_model=State,
+    dependencies=[JsonBody],
+    responses=responses(415, 413, 422, 503),
+)
+def put_path(body: PathRequest, session: SessionDep) -> State:
+    """Replace the desired path; answers the state with the new `path_version`.
+
+    Refused with 422 (and nothing changes): fewer than 2 or more than 10000 waypoints,
+    non-numbers, NaN or infinity, a waypoint repeating the previous one (`field`
+    `waypoints.I`), a waypoint off the terrain or within 2 m of its edge (`off_terrain`).
+    """
+    try:
+        waypoints = validate_waypoints(body.waypoints)
+    except PathError as err:
+        raise path_error(err) from None
+    return replace_path(session, waypoints)
+
+
+def _shown_name(filename: str | None, suffix: str) -> str:
+    """The client's file name for messages: its last part, printable, short."""
+    name = os.path.basename((filename or "").replace("\\", "/"))
+    name = "".join(c for c in name if c.isprintable())[-_SHOWN_NAME_CHARS:]
+    return name or f"upload{suffix}"
+
+
+def _suffix(filename: str | None) -> str:
+    suffix = os.path.splitext(filename or "")[1].lower()
+    if suffix not in SUPPORTED_SUFFIXES:
+        raise ApiError(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            "unsupported_file_type",
+            f"the file name must end in one of {', '.join(SUPPORTED_SUFFIXES)}",
+            "file",
+        )
+    return suffix
+
+
+@router.post("/path/file", response_model=State, responses=responses(413, 422, 503))
+def upload_path(
+    session: SessionDep,
+    settings: SettingsDep,
+    file: Annotated[UploadFile, File(description="A path file: .csv, .txt, .json or .mat.")],
+    struct: Annotated[
+        str | None,
+        Form(description="For a .mat file: the struct or matrix variable holding the path."),
+    ] = None,
+) -> State:
+    """Replace the desired path from an uploaded file (the same formats as `rovertwin run`).
+
+    The file type follows the file name's suffix. The whole request may be at most the
+    server's `max_body_bytes` (413). Unreadable, malformed or hostile files are 422 with
+    `field` `file` (or `waypoints.I` for a bad waypoint) and change nothing.
+    """
+    suffix = _suffix(file.filename)
+    shown = _shown_name(file.filename, suffix)
+    spec_name = ""
+    if struct is not None:
+        if suffix != ".mat":
+            raise ApiError(
+                status.HTTP_422_UNPROCESSABLE_CONTENT,
+                "invalid_input",
+                "struct: only a .mat file has variables to choose from",
+                "struct",
+            )
+        if not _STRUCT_NAME.fullmatch(struct):
+            raise ApiError(
+                status.HTTP_422_UNPROCESSABLE_CONTENT,
+                "invalid_input",
+                "struct: not a MATLAB variable name (a letter, then letters, digits or _)",
+                "struct",
+            )
+        spec_name = f":{struct}"
+    data = file.file.read(settings.max_body_bytes + 1)
+    with tempfile.TemporaryDirectory(prefix="rovertwin-upload-") as folder:
+        target = Path(folder) / f"upload{suffix}"
+        target.write_bytes(data)
+        try:
+            waypoints = load_path_file(f"{target}{spec_name}", max_bytes=settings.max_body_bytes)
+        except PathError as err:
+            message = err.message.replace(str(target), shown).replace(folder, "")
+            raise path_error(PathError(message, err.field, err.index)) from None
+    return replace_path(session, waypoints)

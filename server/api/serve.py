@@ -1,0 +1,105 @@
+"""``rovertwin serve``: one uvicorn worker serving ``create_app(settings)``.
+
+The socket is bound before uvicorn starts, so a busy port or an unknown host is one line
+(exit 2) rather than a log; SIGINT and SIGTERM shut down cleanly (the lifespan stops the
+simulation loop) and the process exits 0.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import threading
+from collections.abc import Iterator, Mapping
+from types import FrameType
+
+import uvicorn
+
+from server.scenario import load_scenario
+from server.settings import Settings, SettingsError, load_settings
+
+from .app import create_app
+
+GRACEFUL_SHUTDOWN_S = 5.0
+
+
+def base_url(settings: Settings) -> str:
+    """``http://HOST:PORT`` (IPv6 hosts in brackets)."""
+    host = f"[{settings.host}]" if ":" in settings.host else settings.host
+    return f"http://{host}:{settings.port}"
+
+
+def bind(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on ``host:port``; SettingsError naming the setting otherwise."""
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except socket.gaierror as err:
+        raise SettingsError(f"host: cannot resolve {host!r} ({err.strerror})", "host") from None
+    family, kind, proto, _, address = infos[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(address)
+        sock.listen(2048)
+    except OSError as err:
+        sock.close()
+        raise SettingsError(
+            f"port: cannot listen on {host}:{port} ({err.strerror or err})", "port"
+        ) from None
+    sock.set_inheritable(True)
+    return sock
+
+
+def _ignore(signum: int, frame: FrameType | None) -> None:
+    """Once uvicorn has shut down it re-raises the signal it caught: let that be a no-op."""
+
+
+@contextlib.contextmanager
+def _signals_end_quietly() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _ignore) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def server_for(settings: Settings) -> uvicorn.Server:
+    """The uvicorn server of the app: one worker, no per-message deflate."""
+    config = uvicorn.Config(
+        create_app(settings),
+        host=settings.host,
+        port=settings.port,
+        workers=1,
+        ws="websockets-sansio",
+        ws_per_message_deflate=False,
+        lifespan="on",
+        access_log=False,
+        timeout_graceful_shutdown=int(GRACEFUL_SHUTDOWN_S),
+    )
+    return uvicorn.Server(config)
+
+
+def serve(flags: Mapping[str, object], environ: Mapping[str, str] | None = None) -> int:
+    """Run the server until SIGINT/SIGTERM; SettingsError/ScenarioError for bad settings."""
+    settings = load_settings(os.environ if environ is None else environ, flags)
+    scenario = load_scenario(settings.scenario)
+    sock = bind(settings.host, settings.port)
+    server = server_for(settings)
+    url = base_url(settings)
+    print(f"rovertwin: serving scenario {scenario.name} at {url}", flush=True)
+    print(f"rovertwin: API docs {url}/docs  state {url}/api/state", flush=True)
+    try:
+        with _signals_end_quietly():
+            server.run(sockets=[sock])
+    except SystemExit as stop:  # uvicorn exits when the app's startup fails (it logged why)
+        return stop.code if isinstance(stop.code, int) else 1
+    finally:
+        sock.close()
+    print("rovertwin: server stopped", flush=True)
+    return 0

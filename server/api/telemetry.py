@@ -1,0 +1,143 @@
+"""Telemetry: recent frames as JSON, the mission's log as CSV, and a live WebSocket stream."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated
+
+import anyio
+import numpy as np
+from fastapi import APIRouter, Query, WebSocket, WebSocketDisconnect
+from fastapi.responses import JSONResponse, Response
+from starlette import status
+
+from server.telemetry import csv_text
+
+from .deps import SessionDep, get_host, get_settings
+from .errors import ApiError, responses
+from .host import SimUnavailableError
+from .models import TelemetryPage
+from .views import COLUMN_INDEX, UnknownFieldError, parse_fields, telemetry_rows
+
+router = APIRouter(prefix="/api", tags=["telemetry"])
+
+MAX_ROWS = 2000
+"""Most rows one ``GET /api/telemetry`` answers."""
+
+
+def _fields(text: str | None) -> list[str]:
+    try:
+        return parse_fields(text)
+    except UnknownFieldError as err:
+        shown = err.name if len(err.name) <= 40 and err.name.isprintable() else "(unprintable)"
+        raise ApiError(
+            status.HTTP_422_UNPROCESSABLE_CONTENT,
+            "unknown_field",
+            f"fields: no telemetry column named {shown!r} (docs/telemetry.md lists them)",
+            "fields",
+        ) from None
+
+
+@router.get("/telemetry", response_model=TelemetryPage, responses=responses(422, 503))
+def telemetry(
+    session: SessionDep,
+    since: Annotated[
+        int | None,
+        Query(ge=0, description="Return frames with seq > since, oldest first (default: latest)."),
+    ] = None,
+    limit: Annotated[int, Query(ge=1, le=MAX_ROWS, description="Most rows to return.")] = 500,
+    fields: Annotated[
+        str | None,
+        Query(
+            max_length=4096,
+            description="Comma-separated column names (docs/telemetry.md); default all.",
+        ),
+    ] = None,
+) -> JSONResponse:
+    """Recent telemetry frames from the server's ring of the last 2048 control steps.
+
+    Without `since`: the latest `limit` frames. With it: the first `limit` frames after it,
+    so a poller passing the last `seq` it saw gets every frame once (`gap` tells it missed
+    some). An unknown column in `fields` is 422 naming it.
+    """
+    names = _fields(fields)
+    page = session.ring.read([COLUMN_INDEX[n] for n in names], since, limit)
+    gap = since is not None and (
+        page.oldest_seq is None
+        or since < page.oldest_seq - 1
+        or (page.latest_seq is not None and since > page.latest_seq)
+    )
+    body = TelemetryPage(
+        fields=names,
+        rows=[],
+        oldest_seq=page.oldest_seq,
+        latest_seq=page.latest_seq,
+        gap=gap,
+    ).model_dump()
+    body["rows"] = telemetry_rows(names, page.seq, page.rows)
+    return JSONResponse(body)
+
+
+@router.get(
+    "/telemetry.csv",
+    response_class=Response,
+    responses={
+        200: {"content": {"text/csv": {}}, "description": "telemetry.csv"},
+        **responses(503),
+    },
+)
+def telemetry_csv(session: SessionDep) -> Response:
+    """The current mission's telemetry as CSV (as `rovertwin run` writes `telemetry.csv`).
+
+    The rows since the mission started (or since the last reset, before any start).
+    """
+    record = session.mission_record()
+    name = "".join(c for c in session.scenario.name if c.isalnum() or c in "-_") or "mission"
+    return Response(
+        csv_text(record.columns),
+        media_type="text/csv",
+        headers={"Content-Disposition": f'attachment; filename="telemetry-{name}.csv"'},
+    )
+
+
+@router.websocket("/telemetry/ws")
+async def telemetry_ws(websocket: WebSocket) -> None:
+    """The latest frame at the server's `telemetry_ws_hz`, as JSON rows like `/api/telemetry`.
+
+    Query `fields=a,b` selects columns. A bad request gets one error object
+    `{"code", "message", "field"}` and the socket closes with 1008. Frames are sent only
+    when the twin has stepped since the last one.
+    """
+    await websocket.accept()
+    try:
+        names = _fields(websocket.query_params.get("fields"))
+    except ApiError as err:
+        await websocket.send_json({"code": err.code, "message": err.message, "field": err.field})
+        await websocket.close(code=status.WS_1008_POLICY_VIOLATION)
+        return
+    period = 1.0 / get_settings(websocket).telemetry_ws_hz
+    host = get_host(websocket)
+    indices = np.array([COLUMN_INDEX[n] for n in names], dtype=np.intp)
+    try:
+        async with anyio.create_task_group() as tasks:
+
+            async def until_closed() -> None:
+                while (await websocket.receive())["type"] != "websocket.disconnect":
+                    pass  # the client has nothing to say; we only watch for its close
+                tasks.cancel_scope.cancel()
+
+            tasks.start_soon(until_closed)
+            last = -1
+            while True:
+                try:
+                    snap = host.session.twin.snapshot
+                except SimUnavailableError:
+                    snap = None
+                if snap is not None and snap.seq != last:
+                    last = snap.seq
+                    seq = np.array([snap.seq], dtype=np.int64)
+                    row = telemetry_rows(names, seq, snap.frame[indices][None, :])[0]
+                    await websocket.send_text(json.dumps(row, allow_nan=False))
+                await anyio.sleep(period)
+    except* WebSocketDisconnect:
+        pass  # the client went away mid-send

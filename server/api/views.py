@@ -1,0 +1,140 @@
+"""From the twin's published objects (snapshots, telemetry frames) to response bodies."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.mission_modes import ARM_MODES, GRASP_STATES
+from server.sim.names import CORNERS, WHEELS
+from server.snapshot import Snapshot
+from server.telemetry import ARM_JOINTS, MISSION_COLUMNS, PHASES
+
+from .models import (
+    ArmJoints,
+    Corners,
+    Pose,
+    Position,
+    Speeds,
+    State,
+    Steering,
+    Wheels,
+    WheelSpeeds,
+)
+
+CODED_COLUMNS: Final[Mapping[str, tuple[str, ...]]] = {
+    "phase": PHASES,
+    "arm_mode": ARM_MODES,
+    "grasp": GRASP_STATES,
+}
+"""Columns holding a code, shown by name (as in telemetry.csv)."""
+
+COLUMN_INDEX: Final[Mapping[str, int]] = {name: i for i, name in enumerate(MISSION_COLUMNS)}
+
+
+def finite(value: float) -> float | None:
+    """A float for JSON: itself if finite, else None (JSON has no NaN or Infinity)."""
+    v = float(value)
+    return v if math.isfinite(v) else None
+
+
+def code_name(names: Sequence[str], value: float) -> str:
+    """The name of a coded column's value (``"unknown"`` for a code out of range)."""
+    if not math.isfinite(value):
+        return "unknown"
+    i = int(value)
+    return names[i] if 0 <= i < len(names) else "unknown"
+
+
+def json_safe(value: Any) -> Any:
+    """Nested dicts/lists/tuples/numpy values with every non-finite float replaced by None."""
+    if isinstance(value, bool | str | int) or value is None:
+        return value
+    if isinstance(value, float | np.floating):
+        return finite(float(value))
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    return str(value)
+
+
+def state_of(snap: Snapshot) -> State:
+    """The state body of a snapshot."""
+
+    def col(name: str) -> float | None:
+        return finite(snap[name])
+
+    return State(
+        seq=snap.seq,
+        sim_time_s=finite(snap.t),
+        mode=snap.mode,
+        phase=code_name(PHASES, snap["phase"]),
+        pose=Pose(
+            x=col("x"), y=col("y"), z=col("z"), roll=col("roll"), pitch=col("pitch"), yaw=col("yaw")
+        ),
+        speeds=Speeds(v=col("v"), v_cmd=col("v_cmd"), speed_set=finite(snap.speed_set_mps)),
+        steering=Steering(
+            actual=Corners(**{c: col(f"steer_{c}") for c in CORNERS}),
+            cmd=Corners(**{c: col(f"steer_{c}_cmd") for c in CORNERS}),
+        ),
+        wheel_speeds=WheelSpeeds(
+            actual=Wheels(**{w: col(f"omega_{w}") for w in WHEELS}),
+            cmd=Wheels(**{w: col(f"omega_{w}_cmd") for w in WHEELS}),
+        ),
+        arm_joints=ArmJoints(
+            q=[col(q) for q in ARM_JOINTS], q_cmd=[col(f"{q}_cmd") for q in ARM_JOINTS]
+        ),
+        arm_mode=code_name(ARM_MODES, snap["arm_mode"]),
+        grasp=code_name(GRASP_STATES, snap["grasp"]),
+        sample=Position(x=col("sample_x"), y=col("sample_y"), z=col("sample_z")),
+        faults=list(snap.faults),
+        failure_reason=snap.failure_reason,
+        path_version=snap.path_version,
+        warnings=dict(snap.warnings),
+    )
+
+
+def telemetry_rows(
+    fields: Sequence[str], seq: NDArray[np.int64], rows: NDArray[np.float64]
+) -> list[dict[str, float | str | None]]:
+    """Row objects ``{"seq": n, field: value, …}`` from frames of the selected columns."""
+    coded = [(j, CODED_COLUMNS[f]) for j, f in enumerate(fields) if f in CODED_COLUMNS]
+    out: list[dict[str, float | str | None]] = []
+    for s, row in zip(seq.tolist(), rows.tolist(), strict=True):
+        values: list[float | str | None] = [v if math.isfinite(v) else None for v in row]
+        for j, names in coded:
+            values[j] = code_name(names, row[j])
+        item: dict[str, float | str | None] = {"seq": s}
+        item.update(zip(fields, values, strict=True))
+        out.append(item)
+    return out
+
+
+class UnknownFieldError(ValueError):
+    """A telemetry column name that does not exist."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self.name = name
+
+
+def parse_fields(text: str | None) -> list[str]:
+    """``"t,x,y"`` → the column names (all columns for None); UnknownFieldError otherwise."""
+    if text is None:
+        return list(MISSION_COLUMNS)
+    names = [part.strip() for part in text.split(",")]
+    for name in names:
+        if name not in COLUMN_INDEX:
+            raise UnknownFieldError(name)
+    return list(dict.fromkeys(names))
