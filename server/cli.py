@@ -137,7 +137,8 @@ def _run_with_progress(
 ) -> HeadlessResult:
     """Run headless with a progress bar in simulated seconds (estimated from the path)."""
     v = speed if speed is not None else twin.scenario.drive.speed_mps
-    estimate = twin.drive.pursuit.length_m / max(v, 0.05) + 5.0
+    arm_phase_s = 70.0 if twin.sample_xy is not None else 0.0  # the seed's ~13 segments
+    estimate = twin.drive.pursuit.length_m / max(v, 0.05) + 5.0 + arm_phase_s
     with tqdm(
         total=round(estimate),
         unit="sim s",
