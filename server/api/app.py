@@ -1,7 +1,9 @@
 """``create_app(settings)``: the FastAPI application of the twin server.
 
-Nothing is built at import time. The app's lifespan loads the scenario, builds the twin and
-starts its real-time loop; shutdown stops the loop.
+Nothing is built at import time. The app's lifespan opens the run store (marking runs a
+crashed server left running as interrupted), loads the scenario, builds the twin and starts
+its real-time loop; shutdown stops the loop, stores the mission still running as stopped
+and closes the store.
 """
 
 from __future__ import annotations
@@ -12,10 +14,11 @@ from contextlib import asynccontextmanager
 import anyio.to_thread
 from fastapi import FastAPI
 
+from server.run_store import RunStore, RunStoreError
 from server.scenario import load_scenario
-from server.settings import Settings
+from server.settings import ENV_NAMES, Settings, SettingsError
 
-from . import mission, path, scenarios, state, telemetry
+from . import mission, path, runs, scenarios, state, telemetry
 from .errors import install_error_handlers
 from .host import TwinHost
 from .limits import BodyLimitMiddleware
@@ -28,6 +31,7 @@ _TAGS = [
     {"name": "path", "description": "The desired path."},
     {"name": "scenarios", "description": "Scenarios that can be loaded."},
     {"name": "telemetry", "description": "Telemetry frames: JSON, CSV and a WebSocket."},
+    {"name": "runs", "description": "Stored missions: their telemetry and metrics."},
 ]
 
 _DESCRIPTION = """\
@@ -44,6 +48,24 @@ server's `telemetry_ws_hz`.
 """
 
 
+def open_run_store(settings: Settings) -> RunStore:
+    """The run store at ``settings.db_path``, recovered; SettingsError naming the setting."""
+    try:
+        store = RunStore(settings.db_path)
+    except RunStoreError as err:
+        raise SettingsError(
+            f"db_path: cannot open the database {settings.db_path!r}: {err}"
+            f" (set {ENV_NAMES['db_path']})",
+            "db_path",
+        ) from None
+    try:
+        store.recover()
+    except RunStoreError:
+        store.close()
+        raise
+    return store
+
+
 def create_app(settings: Settings) -> FastAPI:
     """The API for ``settings``; run it with its lifespan (uvicorn, or ``with TestClient``)."""
     host = TwinHost(settings.time_scale)
@@ -51,11 +73,17 @@ def create_app(settings: Settings) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         scenario = await anyio.to_thread.run_sync(load_scenario, settings.scenario)
-        await anyio.to_thread.run_sync(host.load, scenario)
+        store = await anyio.to_thread.run_sync(open_run_store, settings)
+        writer = runs.RunWriter(store)
+        app.state.run_store, app.state.run_writer = store, writer
+        host.sink = writer.put
         try:
+            await anyio.to_thread.run_sync(host.load, scenario)
             yield
         finally:
             await anyio.to_thread.run_sync(host.stop)
+            await anyio.to_thread.run_sync(writer.close)
+            await anyio.to_thread.run_sync(store.close)
 
     app = FastAPI(
         title="rovertwin",
@@ -69,6 +97,6 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.host = host
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
-    for module in (state, mission, path, scenarios, telemetry):
+    for module in (state, mission, path, scenarios, telemetry, runs):
         app.include_router(module.router)
     return app

@@ -5,6 +5,13 @@ Threading: the runner's thread is the only one that touches the twin. It calls
 mission's bookkeeping and runs the functions other threads queued with ``on_sim_thread``
 (the way a request reads ``Twin.log`` or the arm's plan safely: between two steps, on the
 thread that owns them). Request handlers read ``twin.snapshot`` (immutable) and the ring.
+
+Stored runs: with a ``RunSink``, the simulation thread also records each mission as a run.
+About once a second (``RUN_FLUSH_S``) it copies the mission's log rows since the last batch
+(one slice of ``Twin.log``) and hands them over; at the mission's end, the rest and a
+``MissionRecord``. A reset clears the log, so ``apply`` ends the run on the simulation
+thread just before it submits ``ResetMission``. The sink only queues: SQLite and the metrics
+are done on the run writer's thread (``server.api.runs``), never on the simulation thread.
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from server.command_ticket import CommandResult
-from server.commands import Command
+from server.commands import Command, ResetMission
 from server.mission_modes import Mode
 from server.runner import RealTimeRunner
 from server.scenario import Scenario
@@ -41,6 +48,9 @@ STALL_S = 0.5
 a step is due at least every 0.25 s)."""
 
 ACTIVE_MODES = (Mode.DRIVING, Mode.PAUSED, Mode.ARM)
+
+RUN_FLUSH_S = 1.0
+"""How often [s, wall clock] a running mission's new telemetry rows go to the run store."""
 
 
 class SimUnavailableError(Exception):
@@ -78,6 +88,50 @@ class MissionRecord:
     failure_reason: str | None
 
 
+@dataclass(eq=False)
+class RunHandle:
+    """One mission being stored: made on the simulation thread, its id set by the writer."""
+
+    scenario: str
+    run_id: int | None = None
+    broken: bool = False
+    """The run could not be started in the store: its later events are dropped."""
+
+
+@dataclass(frozen=True)
+class RunStarted:
+    """A mission started: store a new run."""
+
+    handle: RunHandle
+    meta: dict[str, object]
+
+
+@dataclass(frozen=True)
+class RunRows:
+    """The mission's next telemetry rows (shape (k, len(MISSION_COLUMNS)), a private copy)."""
+
+    handle: RunHandle
+    rows: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class RunEnded:
+    """The mission ended with ``status``; its metrics come from ``record``."""
+
+    handle: RunHandle
+    status: str
+    record: MissionRecord
+    goal_radius_m: float
+
+
+RunEvent = RunStarted | RunRows | RunEnded
+RunSink = Callable[[RunEvent], None]
+"""Where the simulation thread sends run events; it must not block (a queue's put)."""
+
+_END_STATUS = {Mode.DONE: "done", Mode.FAILED: "failed"}
+"""The stored status of a mission that ended in this mode (any other end: "stopped")."""
+
+
 class _MissionTracker:
     """Where the current mission is in ``Twin.log``, and its wall time (sim thread only).
 
@@ -90,6 +144,8 @@ class _MissionTracker:
         self.end_row: int | None = None
         self.wall_start = 0.0
         self.wall_end: float | None = None
+        self.missions = 0
+        """Missions started so far (tells one mission from the next)."""
         self._mode = Mode.IDLE
         self._rows = 0
         self._t = -1.0
@@ -104,6 +160,7 @@ class _MissionTracker:
             self.start_row, self.end_row = max(rows - 1, 0), None
             self.wall_start = time.monotonic()
             self.wall_end = None
+            self.missions += 1
         elif was_active and not active:
             self.end_row = rows
             self.wall_end = time.monotonic()
@@ -120,7 +177,11 @@ class Session:
     """One twin for one scenario, stepped in real time by its runner."""
 
     def __init__(
-        self, scenario: Scenario, time_scale: float, ring_rows: int = TELEMETRY_RING_ROWS
+        self,
+        scenario: Scenario,
+        time_scale: float,
+        ring_rows: int = TELEMETRY_RING_ROWS,
+        sink: RunSink | None = None,
     ) -> None:
         self.scenario = scenario
         self.twin = Twin(scenario)
@@ -131,6 +192,12 @@ class Session:
         self._calls: queue.SimpleQueue[tuple[Callable[[Twin], Any], Future[Any]]] = (
             queue.SimpleQueue()
         )
+        self._sink = sink
+        self._run: RunHandle | None = None
+        self._run_mission = 0
+        self._run_copied = 0
+        self._run_pending: list[NDArray[np.float64]] = []
+        self._run_flushed_at = 0.0
         self.runner = RealTimeRunner(self.twin, time_scale=time_scale, on_step=self._on_step)
 
     # -- the simulation thread ---------------------------------------------------------------
@@ -138,6 +205,8 @@ class Session:
         snap = twin.snapshot
         self.ring.push(snap.seq, snap.frame)
         self._mission.observe(twin, snap)
+        if self._sink is not None:
+            self._record_run(twin)
         while True:
             try:
                 fn, future = self._calls.get_nowait()
@@ -150,12 +219,78 @@ class Session:
             except Exception as err:  # the caller gets it; the loop goes on
                 future.set_exception(err)
 
+    def _record_run(self, twin: Twin) -> None:
+        """Start, feed or end the stored run of the current mission (after every step)."""
+        m = self._mission
+        if self._run is None:
+            if m.start_row is None or m.end_row is not None or m.missions == self._run_mission:
+                return
+            self._begin_run(twin, m.start_row)
+        rows = len(twin.log)
+        if m.start_row is None or rows < self._run_copied:
+            # The log was cleared under the run (a reset not sent through ``apply``): the
+            # rows since the last batch are gone.
+            self._end_run(twin, "stopped")
+            return
+        if m.end_row is not None:
+            self._copy_rows(twin, m.end_row)
+            self._end_run(twin, _END_STATUS.get(twin.mode, "stopped"))
+        elif time.monotonic() - self._run_flushed_at >= RUN_FLUSH_S:
+            self._copy_rows(twin, rows)
+            self._flush_run()
+
+    def _begin_run(self, twin: Twin, start_row: int) -> None:
+        assert self._sink is not None
+        self._run = RunHandle(self.scenario.name)
+        self._run_mission = self._mission.missions
+        self._run_copied = start_row
+        self._run_pending = []
+        self._run_flushed_at = time.monotonic()
+        sample = twin.sample_xy
+        meta: dict[str, object] = {
+            "path": twin.path.tolist(),
+            "speed_mps": float(twin.snapshot.speed_set_mps),
+            "sample_xy": None if sample is None else [float(v) for v in sample],
+        }
+        self._sink(RunStarted(self._run, meta))
+
+    def _copy_rows(self, twin: Twin, end: int) -> None:
+        if end > self._run_copied:
+            self._run_pending.append(twin.log.rows[self._run_copied : end].copy())
+            self._run_copied = end
+
+    def _flush_run(self) -> None:
+        assert self._sink is not None and self._run is not None
+        if self._run_pending:
+            pending = self._run_pending
+            rows = pending[0] if len(pending) == 1 else np.concatenate(pending)
+            self._run_pending = []
+            self._sink(RunRows(self._run, rows))
+        self._run_flushed_at = time.monotonic()
+
+    def _end_run(self, twin: Twin, status: str) -> None:
+        assert self._sink is not None and self._run is not None
+        self._flush_run()
+        record = self._record(twin)
+        self._sink(RunEnded(self._run, status, record, self.scenario.drive.goal_radius_m))
+        self._run = None
+
+    def _end_run_now(self, twin: Twin) -> None:
+        """End the stored run (if any) as "stopped", with the rows logged so far."""
+        if self._run is None:
+            return
+        self._copy_rows(twin, len(twin.log))
+        self._end_run(twin, "stopped")
+
     # -- any thread --------------------------------------------------------------------------
     def start(self) -> None:
         self.runner.start()
 
     def stop(self) -> None:
+        """Stop the loop; a mission still running is stored as "stopped"."""
         self.runner.stop()
+        if self._sink is not None and not self.runner.running:  # the twin is ours now
+            self._end_run_now(self.twin)
 
     def problem(self) -> str | None:
         """Why the loop cannot serve (stopped, failed or stalled), or None when healthy."""
@@ -191,8 +326,11 @@ class Session:
         """Submit a command, wait until it was applied and for the snapshot that shows it."""
         self._require_running()
         deadline = time.monotonic() + timeout_s
+        if isinstance(command, ResetMission) and self._sink is not None:
+            # The reset clears the log: the stored run ends first, with its rows and metrics.
+            self.on_sim_thread(self._end_run_now, timeout_s)
         ticket = self.twin.submit(command)
-        result = ticket.wait(timeout_s)
+        result = ticket.wait(max(deadline - time.monotonic(), 0.05))
         if result is None:
             raise SimUnavailableError("the simulation loop did not apply the command in time")
         if not result.accepted:
@@ -241,8 +379,10 @@ class Session:
 class TwinHost:
     """Holds the current session; ``load`` replaces it (a new scenario, a fresh twin)."""
 
-    def __init__(self, time_scale: float) -> None:
+    def __init__(self, time_scale: float, sink: RunSink | None = None) -> None:
         self.time_scale = time_scale
+        self.sink = sink
+        """Where the sessions send their missions' run events (set before ``load``)."""
         self._session: Session | None = None
         self._lock = threading.Lock()
 
@@ -260,7 +400,7 @@ class TwinHost:
         Building comes first: a scenario that cannot be built leaves the old session running.
         """
         with self._lock:
-            new = Session(scenario, self.time_scale)
+            new = Session(scenario, self.time_scale, sink=self.sink)
             new.start()
             old, self._session = self._session, new
             if old is not None:

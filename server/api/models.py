@@ -206,3 +206,24 @@ class TelemetryPage(ResponseModel):
         description="Frames after `since` were already dropped from the ring (or the twin was "
         "rebuilt and its seq restarted): re-sync from `oldest_seq`."
     )
+
+
+class RunSummary(ResponseModel):
+    """A stored mission (no telemetry, no metrics)."""
+
+    id: int
+    scenario: str
+    status: Literal["running", "done", "failed", "stopped", "interrupted"] = Field(
+        description="`interrupted`: the server stopped (crashed) while the mission ran."
+    )
+    started_at: str = Field(description="UTC, ISO-8601.")
+    ended_at: str | None = Field(
+        description="UTC, ISO-8601; for an interrupted run its last write; null while running."
+    )
+    n_rows: int = Field(description="Telemetry rows stored so far.")
+
+
+class RunList(ResponseModel):
+    """The stored missions, newest first."""
+
+    runs: list[RunSummary]

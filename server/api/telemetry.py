@@ -16,6 +16,9 @@ from server.telemetry import csv_text
 from .deps import SessionDep, get_host, get_settings
 from .errors import ApiError, responses
 from .host import SimUnavailableError
+from .mcap_export import FILENAME as MCAP_FILENAME
+from .mcap_export import MEDIA_TYPE as MCAP_MEDIA_TYPE
+from .mcap_export import telemetry_mcap as mcap_bytes
 from .models import TelemetryPage
 from .views import COLUMN_INDEX, UnknownFieldError, parse_fields, telemetry_rows
 
@@ -97,6 +100,28 @@ def telemetry_csv(session: SessionDep) -> Response:
         csv_text(record.columns),
         media_type="text/csv",
         headers={"Content-Disposition": f'attachment; filename="telemetry-{name}.csv"'},
+    )
+
+
+@router.get(
+    "/telemetry.mcap",
+    response_class=Response,
+    responses={
+        200: {"content": {MCAP_MEDIA_TYPE: {}}, "description": MCAP_FILENAME},
+        **responses(503),
+    },
+)
+def telemetry_mcap(session: SessionDep) -> Response:
+    """The current mission's telemetry as MCAP (for Foxglove): the rows of `telemetry.csv`.
+
+    One JSON message per row on topic `/rover/telemetry`, with a JSON Schema; each message's
+    log time is the row's simulation time `t` in nanoseconds.
+    """
+    record = session.mission_record()
+    return Response(
+        mcap_bytes(record.columns),
+        media_type=MCAP_MEDIA_TYPE,
+        headers={"Content-Disposition": f'attachment; filename="{MCAP_FILENAME}"'},
     )
 
 

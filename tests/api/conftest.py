@@ -52,8 +52,15 @@ def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 @pytest.fixture(scope="session")
-def settings(tiny_scenario: Path) -> Settings:
-    return Settings(scenario=str(tiny_scenario), time_scale=TIME_SCALE, telemetry_ws_hz=50.0)
+def settings(tiny_scenario: Path, tmp_path_factory: pytest.TempPathFactory) -> Settings:
+    """The tiny scenario, fast-forwarded, with its run database in a temporary folder."""
+    db = tmp_path_factory.mktemp("db") / "runs.db"
+    return Settings(
+        scenario=str(tiny_scenario),
+        time_scale=TIME_SCALE,
+        telemetry_ws_hz=50.0,
+        db_path=str(db),
+    )
 
 
 @pytest.fixture
