@@ -75,7 +75,11 @@ def error_response(
 
 
 def responses(*codes: int) -> dict[int | str, dict[str, Any]]:
-    """OpenAPI ``responses=`` entries documenting ``ErrorBody`` for these status codes."""
+    """OpenAPI ``responses=`` entries documenting ``ErrorBody`` for these status codes.
+
+    400 belongs on every route with a body: a body that cannot be decoded at all (not UTF-8,
+    broken multipart) is a bad request, not a validation error.
+    """
     return {code: {"model": ErrorBody} for code in codes}
 
 

@@ -199,6 +199,8 @@ class Session:
         self._run_pending: list[NDArray[np.float64]] = []
         self._run_flushed_at = 0.0
         self.runner = RealTimeRunner(self.twin, time_scale=time_scale, on_step=self._on_step)
+        self.state_body: tuple[int, bytes] | None = None
+        """The serialised ``/api/state`` of one snapshot (seq, JSON bytes), shared by requests."""
 
     # -- the simulation thread ---------------------------------------------------------------
     def _on_step(self, twin: Twin) -> None:

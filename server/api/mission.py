@@ -76,7 +76,7 @@ def pickup(session: SessionDep) -> CommandAccepted:
     "/speed",
     response_model=State,
     dependencies=[JsonBody],
-    responses=responses(413, 415, 422, 503),
+    responses=responses(400, 413, 415, 422, 503),
 )
 def put_speed(body: SpeedRequest, session: SessionDep) -> State:
     """Set the cruise speed [m/s], within [0, the scenario's `drive.max_speed_mps`]."""

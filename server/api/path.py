@@ -56,7 +56,7 @@ def get_path(session: SessionDep) -> PathBody:
     "/path",
     response_model=State,
     dependencies=[JsonBody],
-    responses=responses(415, 413, 422, 503),
+    responses=responses(400, 413, 415, 422, 503),
 )
 def put_path(body: PathRequest, session: SessionDep) -> State:
     """Replace the desired path; answers the state with the new `path_version`.
@@ -91,7 +91,7 @@ def _suffix(filename: str | None) -> str:
     return suffix
 
 
-@router.post("/path/file", response_model=State, responses=responses(413, 422, 503))
+@router.post("/path/file", response_model=State, responses=responses(400, 413, 422, 503))
 def upload_path(
     session: SessionDep,
     settings: SettingsDep,

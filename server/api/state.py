@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fastapi import APIRouter
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from starlette import status
 
 from .deps import HostDep, SessionDep
@@ -51,6 +51,15 @@ def health(host: HostDep) -> JSONResponse:
 
 
 @router.get("/state", response_model=State, responses=responses(503))
-def state(session: SessionDep) -> State:
-    """The latest published state: pose, speeds, steering, wheels, arm, sample, mission."""
-    return state_of(session.twin.snapshot)
+def state(session: SessionDep) -> Response:
+    """The latest published state: pose, speeds, steering, wheels, arm, sample, mission.
+
+    Many clients poll this faster than the twin publishes (25 Hz): the body is serialised
+    once per snapshot and the same bytes answer every request until the next one.
+    """
+    snap = session.twin.snapshot
+    cached = session.state_body
+    if cached is None or cached[0] != snap.seq:
+        cached = (snap.seq, state_of(snap).model_dump_json().encode())
+        session.state_body = cached  # a tuple swapped whole: safe across request threads
+    return Response(cached[1], media_type="application/json")

@@ -73,9 +73,9 @@ def free_port() -> int:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_serve_stops_cleanly_on_a_signal(tiny_scenario: Path, signum: int) -> None:
+def test_serve_stops_cleanly_on_a_signal(tiny_scenario: Path, signum: int, tmp_path: Path) -> None:
     port = free_port()
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROVERTWIN_DB": str(tmp_path / "runs.db")}
     command = [sys.executable, "-m", "server.cli", "serve", str(tiny_scenario)]
     command += ["--port", str(port), "--time-scale", "5"]
     proc = subprocess.Popen(
