@@ -35,3 +35,39 @@ def test_drive_stop_pick_and_store(settings: Settings) -> None:
             r["phase"] for r in strict_json(client.get("/api/telemetry?fields=phase"))["rows"]
         }
         assert "arm" in phases or "done" in phases
+
+
+PARITY_KEYS = (
+    "cross_track_rms_m",
+    "cross_track_max_m",
+    "final_position_error_m",
+    "path_length_m",
+    "distance_driven_m",
+    "mission_time_s",
+)
+
+
+def test_path2_over_http_matches_a_headless_run(settings: Settings) -> None:
+    """Load path 2, set 0.3 m/s, start: stored, and the figures of ``rovertwin run`` ±5 %."""
+    from server.report.writer import run_metrics
+    from server.runner import run_headless
+    from server.scenario import load_scenario
+    from server.twin import Twin
+
+    fast = dataclasses.replace(settings, time_scale=100.0)
+    with TestClient(create_app(fast)) as client:
+        assert client.post("/api/scenarios/path2").status_code == 200
+        assert client.put("/api/speed", json={"speed_mps": 0.3}).status_code == 200
+        assert client.post("/api/mission/start").status_code == 200
+        end = wait_for(lambda: finished(client), timeout_s=120.0, interval_s=0.1)
+        assert end["mode"] == "done", end["failure_reason"]
+        served = strict_json(client.get("/api/mission/metrics"))
+    assert served["sample_stored"] is True and served["mission_success"] is True
+    twin = Twin(load_scenario("path2"))
+    headless = run_metrics(twin, run_headless(twin))
+    for key in PARITY_KEYS:
+        # 5 % of the headless figure; a stop a few mm apart (the served rover idles, parked,
+        # before the start arrives) is not a difference: a 1 cm floor on the small distances.
+        floor = 0.01 if key.endswith("_m") else 0.0
+        tolerance = max(0.05 * abs(headless[key]), floor)
+        assert abs(served[key] - headless[key]) <= tolerance, (key, served[key], headless[key])
