@@ -37,6 +37,7 @@ test: lint
 bench: $(STAMP)
 	$(BIN)/python -m bench.headless_speed
 	$(BIN)/python -m bench.pickup
+	$(BIN)/python -m bench.api_load
 
 terrain: $(STAMP)
 	$(BIN)/python -m server.sim.mars_terrain --out scenarios/terrain/mars_yard.stl
