@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated
+
+from fastapi import APIRouter, Depends
 from fastapi.responses import JSONResponse, Response
 from starlette import status
+from starlette.requests import HTTPConnection
 
-from .deps import HostDep, SessionDep
+from .deps import HostDep, get_host, get_session
 from .errors import responses
-from .host import SimUnavailableError
+from .host import Session, SimUnavailableError
 from .models import Health, State
 from .views import finite, state_of
 
@@ -50,8 +53,16 @@ def health(host: HostDep) -> JSONResponse:
     return JSONResponse(body.model_dump(), status_code=code)
 
 
+async def current_session(conn: HTTPConnection) -> Session:
+    """``get_session`` as a coroutine: it never blocks, so it needs no worker thread."""
+    return get_session(get_host(conn))
+
+
+# A coroutine, as is its dependency: nothing here blocks, so a request costs no hop through
+# the thread pool (that hop, not the work, bounded the throughput); serialising a snapshot
+# (25 Hz) is quick enough for the event loop.
 @router.get("/state", response_model=State, responses=responses(503))
-def state(session: SessionDep) -> Response:
+async def state(session: Annotated[Session, Depends(current_session)]) -> Response:
     """The latest published state: pose, speeds, steering, wheels, arm, sample, mission.
 
     Many clients poll this faster than the twin publishes (25 Hz): the body is serialised
@@ -61,5 +72,5 @@ def state(session: SessionDep) -> Response:
     cached = session.state_body
     if cached is None or cached[0] != snap.seq:
         cached = (snap.seq, state_of(snap).model_dump_json().encode())
-        session.state_body = cached  # a tuple swapped whole: safe across request threads
+        session.state_body = cached  # a tuple swapped whole: safe across threads
     return Response(cached[1], media_type="application/json")
