@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SCENARIO ?= path1
 
-.PHONY: venv system-deps run test lint bench terrain clean
+.PHONY: venv system-deps run mission test lint bench terrain clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit("Python >= 3.11 is needed" if sys.version_info < (3, 11) else 0)'
@@ -23,7 +23,12 @@ system-deps:
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; \
 	else echo "note: install OSMesa (Debian: sudo apt-get install libosmesa6) for mission videos"; fi
 
+# The twin served in real time (REST API; Ctrl-C stops it).
 run: $(STAMP) system-deps
+	$(BIN)/rovertwin serve $(SCENARIO)
+
+# The whole mission headless, as fast as possible, with its report and video.
+mission: $(STAMP) system-deps
 	$(BIN)/rovertwin run $(SCENARIO) --report reports/$(SCENARIO)
 
 lint: $(STAMP)
