@@ -129,7 +129,7 @@ class Twin:
         self._seq = 0
         self._writer = FrameWriter(self.layout)
         self._place_at_start()
-        self._snapshot = self._make_snapshot()
+        self._publish_placed()
 
     # -- the public surface ----------------------------------------------------------------
     def submit(self, command: cmd.Command) -> CommandTicket:
@@ -390,6 +390,12 @@ class Twin:
         if self._mode in _LOGGED_MODES or self._logged_last:
             self.log.append(self._frame)  # the current mission, and the row where it ended
         self._logged_last = self._mode in _LOGGED_MODES
+
+    def _publish_placed(self) -> None:
+        """The first snapshot: the settled rover as placed, before any control step."""
+        s, a = self.sim.read()
+        self._record(s, a, np.zeros(len(self._torque_limits)))
+        self._snapshot = self._make_snapshot()
 
     def _make_snapshot(self) -> Snapshot:
         frame = self._frame.copy()

@@ -112,3 +112,20 @@ def test_one_row_per_control_step_of_the_mission(twin: Twin) -> None:
     twin.submit(cmd.StartMission())
     steps(twin, 5)
     assert len(twin.log) == 5, "a new mission has its own telemetry"
+
+
+def test_first_snapshot_shows_the_placed_rover(twin: Twin) -> None:
+    snap = twin.snapshot
+    assert snap["z"] > 0.5  # the settled chassis, not an empty frame
+    assert abs(snap["x"]) < 0.05
+
+
+@pytest.mark.parametrize("drive_steps", [37, 250])
+def test_reset_returns_exactly_to_the_placed_state(twin: Twin, drive_steps: int) -> None:
+    placed = twin.snapshot
+    twin.submit(cmd.StartMission())
+    steps(twin, drive_steps)
+    twin.submit(cmd.ResetMission())
+    twin.step()
+    for key in ("x", "y", "z", "yaw", "rocker_L", "bogie_R"):
+        assert twin.snapshot[key] == pytest.approx(placed[key], abs=1e-9), key

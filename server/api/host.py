@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from server.command_ticket import CommandResult
 from server.commands import Command, ResetMission
 from server.mission_modes import Mode
+from server.report.mission_facts import MissionFacts
 from server.runner import RealTimeRunner
 from server.scenario import Scenario
 from server.snapshot import Snapshot
@@ -68,24 +69,11 @@ class Applied:
 
 
 @dataclass(frozen=True)
-class MissionRecord:
+class MissionRecord(MissionFacts):
     """The current mission's telemetry and facts, copied on the simulation thread."""
 
-    columns: dict[str, NDArray[np.float64]]
     started: bool
     """A mission was started since the last reset (else ``columns`` is the whole log)."""
-    mode: Mode
-    wall_time_s: float
-    path: NDArray[np.float64]
-    drive_arrived: bool
-    task_waypoints: NDArray[np.float64] | None
-    mode_times: dict[str, tuple[float, float]]
-    ik_times_s: tuple[float, ...]
-    sample_stored: bool
-    sample_wanted: bool
-    speed_set_mps: float
-    warnings: dict[str, int]
-    failure_reason: str | None
 
 
 @dataclass(eq=False)

@@ -9,12 +9,11 @@ from fastapi.responses import JSONResponse
 from starlette import status
 
 from server import commands as cmd
-from server.report.arm_metrics import arm_metrics
-from server.report.metrics import drive_metrics
+from server.report.mission_facts import mission_metrics
 
 from .deps import JsonBody, SessionDep
 from .errors import ApiError, responses
-from .host import MissionRecord, Session
+from .host import Session
 from .models import CommandAccepted, SpeedRequest, State
 from .views import json_safe, state_of
 
@@ -90,42 +89,6 @@ def put_speed(body: SpeedRequest, session: SessionDep) -> State:
         )
     applied = session.apply(cmd.SetSpeed(body.speed_mps))
     return state_of(applied.snapshot)
-
-
-def mission_metrics(record: MissionRecord, goal_radius_m: float) -> dict[str, Any]:
-    """The metrics ``rovertwin run`` reports, from the served mission's own telemetry.
-
-    Mirrors ``server.report.writer.run_metrics`` (which reads a finished headless twin):
-    the same telemetry-derived figures, over the rows since the mission started.
-    """
-    columns = record.columns
-    metrics = drive_metrics(
-        columns,
-        record.path,
-        goal_radius_m=goal_radius_m,
-        wall_time_s=record.wall_time_s,
-        final_mode=record.mode.value,
-        arrived=record.drive_arrived,
-    )
-    metrics.update(
-        arm_metrics(
-            columns,
-            record.task_waypoints,
-            record.mode_times,
-            record.ik_times_s,
-            record.sample_stored,
-        )
-    )
-    metrics["mission_time_s"] = metrics["sim_time_s"]
-    metrics["mission_success"] = bool(
-        record.mode.value == "done"
-        and metrics["reached_goal"]
-        and (metrics["sample_stored"] or not record.sample_wanted)
-    )
-    metrics["speed_set_mps"] = record.speed_set_mps
-    metrics["mujoco_warnings"] = record.warnings
-    metrics["failure_reason"] = record.failure_reason
-    return metrics
 
 
 @router.get(

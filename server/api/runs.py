@@ -19,12 +19,12 @@ from fastapi.responses import JSONResponse, Response
 from starlette import status
 from starlette.requests import HTTPConnection
 
+from server.report.mission_facts import mission_metrics
 from server.run_store import RunNotFound, RunStore
 from server.telemetry import MISSION_COLUMNS
 
 from .errors import ApiError, responses
 from .host import RunEnded, RunEvent, RunRows, RunStarted
-from .mission import mission_metrics
 from .models import RunList, RunSummary
 from .views import json_safe
 

@@ -9,8 +9,7 @@ from typing import Any
 import numpy as np
 
 from server.path_files import dump_path_csv
-from server.report.arm_metrics import arm_metrics
-from server.report.metrics import drive_metrics
+from server.report.mission_facts import MissionFacts, mission_metrics
 from server.report.plots import write_all_plots
 from server.runner import HeadlessResult
 from server.telemetry import write_csv
@@ -24,38 +23,25 @@ def task_waypoints(twin: Twin) -> np.ndarray | None:
 
 
 def run_metrics(twin: Twin, result: HeadlessResult) -> dict[str, Any]:
-    """The metrics of a finished run (telemetry-derived figures plus the run's own facts)."""
-    columns = twin.log.columns()
-    metrics = drive_metrics(
-        columns,
-        twin.path,
-        goal_radius_m=twin.scenario.drive.goal_radius_m,
+    """The metrics of a finished headless run (the same computation as a served mission's)."""
+    plan, scheduler = twin.arm.plan, twin.arm.scheduler
+    facts = MissionFacts(
+        columns=twin.log.columns(),
+        mode=result.mode,
         wall_time_s=result.wall_time_s,
-        final_mode=result.mode.value,
-        arrived=twin.drive_arrived,
+        path=twin.path,
+        drive_arrived=twin.drive_arrived,
+        task_waypoints=task_waypoints(twin),
+        mode_times=scheduler.mode_times if scheduler else {},
+        ik_times_s=tuple(plan.ik_times_s) if plan else (),
+        sample_stored=twin.sample_stored(),
+        sample_wanted=twin.sample_xy is not None,
+        speed_set_mps=twin.snapshot.speed_set_mps,
+        warnings=twin.warnings,
+        failure_reason=twin.failure_reason,
     )
-    plan = twin.arm.plan
-    scheduler = twin.arm.scheduler
-    metrics.update(
-        arm_metrics(
-            columns,
-            task_waypoints(twin),
-            scheduler.mode_times if scheduler else {},
-            plan.ik_times_s if plan else (),
-            twin.sample_stored(),
-        )
-    )
-    metrics["mission_time_s"] = metrics["sim_time_s"]
-    wanted_sample = twin.sample_xy is not None
-    metrics["mission_success"] = bool(
-        result.mode.value == "done"
-        and metrics["reached_goal"]
-        and (metrics["sample_stored"] or not wanted_sample)
-    )
+    metrics = mission_metrics(facts, twin.scenario.drive.goal_radius_m)
     metrics["scenario"] = twin.scenario.name
-    metrics["speed_set_mps"] = twin.snapshot.speed_set_mps
-    metrics["mujoco_warnings"] = twin.warnings
-    metrics["failure_reason"] = twin.failure_reason
     return metrics
 
 

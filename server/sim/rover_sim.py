@@ -187,6 +187,7 @@ class RoverSim:
         d.qpos[self.ids.arm_qpos] = self.arm_home_q
         self._place_sample(sample_xy)
         mujoco.mj_forward(m, d)
+        self._cull_upper_grousers()  # the set left by the last drive is for other wheel angles
         self.settle()
 
     def _place_sample(self, xy: tuple[float, float] | None) -> None:
