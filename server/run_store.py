@@ -35,9 +35,7 @@ import sqlite3
 import threading
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
-from datetime import UTC, datetime
-from enum import StrEnum
+from datetime import datetime
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -45,203 +43,33 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from server.run_db import _RUN_FIELDS, _SCHEMA, SCHEMA_VERSION, _connect, _ReaderPool, _sqlite_error
+from server.run_records import (
+    _ROW_DTYPE,
+    FINISH_STATUSES,
+    RunInfo,
+    RunNotFound,
+    RunStatus,
+    RunStoreError,
+    _batch_bytes,
+    _from_json,
+    _iso,
+    _OpenRun,
+    _to_json,
+    utc_now,
+)
 from server.telemetry import FrameLayout, csv_text
 
-SCHEMA_VERSION = 1
-"""The version of the tables below; a database of another version is refused."""
-
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS schema_version (
-    id INTEGER PRIMARY KEY CHECK (id = 1),
-    version INTEGER NOT NULL
-);
-CREATE TABLE IF NOT EXISTS runs (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    scenario TEXT NOT NULL,
-    status TEXT NOT NULL
-        CHECK (status IN ('running', 'done', 'failed', 'stopped', 'interrupted')),
-    started_at TEXT NOT NULL,
-    updated_at TEXT NOT NULL,
-    ended_at TEXT,
-    columns TEXT NOT NULL,
-    meta TEXT NOT NULL,
-    metrics TEXT,
-    n_rows INTEGER NOT NULL DEFAULT 0,
-    n_batches INTEGER NOT NULL DEFAULT 0
-);
-CREATE TABLE IF NOT EXISTS batches (
-    run_id INTEGER NOT NULL REFERENCES runs (id),
-    seq INTEGER NOT NULL,
-    t_first REAL,
-    t_last REAL,
-    n_rows INTEGER NOT NULL,
-    data BLOB NOT NULL,
-    PRIMARY KEY (run_id, seq)
-);
-"""
-
-_RUN_FIELDS = "id, scenario, status, started_at, ended_at, n_rows, meta"
-_BUSY_TIMEOUT_S = 5.0
-_MAX_IDLE_READERS = 8
-_ROW_DTYPE = np.dtype("<f8")
-
-
-class RunStatus(StrEnum):
-    """The state of a stored run."""
-
-    RUNNING = "running"
-    DONE = "done"
-    FAILED = "failed"
-    STOPPED = "stopped"
-    INTERRUPTED = "interrupted"
-    """The process died while the run was running (set by :meth:`RunStore.recover`)."""
-
-
-FINISH_STATUSES: frozenset[str] = frozenset({RunStatus.DONE, RunStatus.FAILED, RunStatus.STOPPED})
-"""The statuses :meth:`RunStore.finish_run` accepts."""
-
-
-class RunStoreError(Exception):
-    """The store cannot do what was asked (bad input, wrong state, database failure)."""
-
-
-class RunNotFound(RunStoreError, KeyError):  # noqa: N818 (the name the API promises)
-    """No run has this id."""
-
-    def __str__(self) -> str:
-        return str(self.args[0]) if self.args else "run not found"
-
-
-@dataclass(frozen=True)
-class RunInfo:
-    """One stored run, as listed (no telemetry, no metrics)."""
-
-    id: int
-    scenario: str
-    status: str
-    started_at: str
-    """UTC ISO-8601."""
-    ended_at: str | None
-    """UTC ISO-8601; for an interrupted run, the time of its last commit; None while running."""
-    n_rows: int
-    meta: dict[str, object]
-
-
-@dataclass(frozen=True)
-class _OpenRun:
-    """What the writer keeps of a run it started: enough to check a batch without a query."""
-
-    n_columns: int
-    t_index: int | None
-
-
-def utc_now() -> datetime:
-    """The current time, UTC (the store's default clock)."""
-    return datetime.now(UTC)
-
-
-def _iso(moment: datetime) -> str:
-    if moment.tzinfo is None:
-        raise RunStoreError("the store's clock must return timezone-aware datetimes")
-    return moment.astimezone(UTC).isoformat(timespec="milliseconds")
-
-
-def _json_default(value: object) -> object:
-    """numpy scalars and arrays as plain Python values (everything else is refused)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
-
-
-def _to_json(value: Mapping[str, object], what: str) -> str:
-    """``value`` as JSON text; NaN and infinity are refused."""
-    try:
-        return json.dumps(dict(value), allow_nan=False, default=_json_default)
-    except (TypeError, ValueError) as exc:
-        raise RunStoreError(f"{what} cannot be stored as JSON: {exc}") from exc
-
-
-def _from_json(text: str) -> dict[str, object]:
-    value = json.loads(text)
-    if not isinstance(value, dict):
-        raise RunStoreError("corrupt database: a JSON field is not an object")
-    return value
-
-
-def _batch_bytes(rows: NDArray[np.float64], n_columns: int) -> tuple[NDArray[np.float64], bytes]:
-    """Validated rows and their stored form; raises RunStoreError for bad shapes or values."""
-    arr = np.asarray(rows)
-    if arr.dtype.kind not in "fiu":
-        raise RunStoreError(f"rows must be real numbers, not {arr.dtype}")
-    if arr.ndim != 2 or arr.shape[1] != n_columns:
-        raise RunStoreError(f"rows must have shape (k, {n_columns}), not {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise RunStoreError("rows must be finite (NaN or infinity found); nothing was written")
-    stored = arr.astype(_ROW_DTYPE, copy=False)
-    return stored, stored.tobytes()
-
-
-def _sqlite_error(exc: sqlite3.Error) -> RunStoreError:
-    return RunStoreError(f"database error: {exc}")
-
-
-def _connect(path: str) -> sqlite3.Connection:
-    """A connection in autocommit mode (transactions are explicit), usable from any thread."""
-    return sqlite3.connect(
-        path, timeout=_BUSY_TIMEOUT_S, isolation_level=None, check_same_thread=False
-    )
-
-
-class _ReaderPool:
-    """Idle read connections, reused; a reader holds one for the length of a read."""
-
-    def __init__(self, path: str) -> None:
-        self._path = path
-        self._idle: list[sqlite3.Connection] = []
-        self._lock = threading.Lock()
-        self._closed = False
-
-    def _acquire(self) -> sqlite3.Connection:
-        with self._lock:
-            if self._closed:
-                raise RunStoreError("the run store is closed")
-            if self._idle:
-                return self._idle.pop()
-        conn = _connect(self._path)
-        conn.execute("PRAGMA query_only = ON")
-        return conn
-
-    def _release(self, conn: sqlite3.Connection) -> None:
-        with self._lock:
-            if not self._closed and len(self._idle) < _MAX_IDLE_READERS:
-                self._idle.append(conn)
-                return
-        conn.close()
-
-    @contextmanager
-    def transaction(self) -> Iterator[sqlite3.Connection]:
-        """A connection inside one read transaction: every query sees the same snapshot."""
-        conn = self._acquire()
-        try:
-            conn.execute("BEGIN")
-            yield conn
-            conn.execute("COMMIT")
-        except sqlite3.Error as exc:
-            raise _sqlite_error(exc) from exc
-        finally:
-            if conn.in_transaction:
-                conn.rollback()
-            self._release(conn)
-
-    def close(self) -> None:
-        """Close the idle connections; busy ones are closed when their read ends."""
-        with self._lock:
-            self._closed = True
-            idle, self._idle = self._idle, []
-        for conn in idle:
-            conn.close()
+__all__ = [
+    "FINISH_STATUSES",
+    "SCHEMA_VERSION",
+    "RunInfo",
+    "RunNotFound",
+    "RunStatus",
+    "RunStore",
+    "RunStoreError",
+    "utc_now",
+]
 
 
 class RunStore:
