@@ -24,6 +24,7 @@ ENV_NAMES: Final[Mapping[str, str]] = {
     "telemetry_ws_hz": "ROVERTWIN_TELEMETRY_WS_HZ",
     "db_path": "ROVERTWIN_DB",
     "max_body_bytes": "ROVERTWIN_MAX_BODY_BYTES",
+    "viewer": "ROVERTWIN_VIEWER",
 }
 """The environment variable of each setting."""
 
@@ -36,6 +37,18 @@ RANGES: Final[Mapping[str, tuple[float, float]]] = {
 """Numeric ranges; ``time_scale`` and ``telemetry_ws_hz`` exclude their lower bound."""
 
 _OPEN_BELOW: Final = frozenset({"time_scale", "telemetry_ws_hz"})
+_SWITCHES: Final = frozenset({"viewer"})
+"""On/off settings: ``1``/``0``, ``true``/``false``, ``on``/``off``, ``yes``/``no``."""
+_SWITCH_TEXT: Final[Mapping[str, bool]] = {
+    "1": True,
+    "true": True,
+    "on": True,
+    "yes": True,
+    "0": False,
+    "false": False,
+    "off": False,
+    "no": False,
+}
 _MAX_TEXT: Final = 4096
 
 
@@ -66,6 +79,8 @@ class Settings:
     """The database file (missions and their telemetry)."""
     max_body_bytes: int = MIB
     """Largest request body accepted [bytes]; larger ones get 413."""
+    viewer: bool = True
+    """Serve the live 3D view (viser, relayed at ``/viewer/``)."""
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -79,6 +94,10 @@ def _where(source: str) -> str:
 def _check(name: str, value: object, source: str) -> None:
     """Raise SettingsError unless ``value`` is a valid value of setting ``name``."""
     where = _where(source)
+    if name in _SWITCHES:
+        if not isinstance(value, bool):
+            raise SettingsError(f"{name}: expected on or off, got {value!r}{where}", name)
+        return
     if name in ("host", "scenario", "db_path"):
         if not isinstance(value, str):
             raise SettingsError(f"{name}: expected text, got {type(value).__name__}{where}", name)
@@ -105,6 +124,13 @@ def _check(name: str, value: object, source: str) -> None:
 
 def _parse(name: str, text: str, source: str) -> object:
     """A setting's value from text (an environment variable or a flag)."""
+    if name in _SWITCHES:
+        switch = _SWITCH_TEXT.get(text.strip().lower())
+        if switch is None:
+            raise SettingsError(
+                f"{name}: expected 1 or 0 (on/off), got {text!r}{_where(source)}", name
+            )
+        return switch
     if name in ("host", "scenario", "db_path"):
         return text
     kind = int if name in ("port", "max_body_bytes") else float

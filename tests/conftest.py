@@ -78,3 +78,31 @@ def path1_scenario() -> Scenario:
 def drive_only_scenario() -> Scenario:
     """Path 1's settings without a sample: the mission ends when the rover stops at the goal."""
     return dataclasses.replace(load_scenario("path1"), sample_xy=None)
+
+
+# -- browser tests: run when a browser exists, say so loudly when they cannot -------------------
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    from tests.browser_check import browser_missing, browser_required
+
+    browser_items = [i for i in items if "tests/browser/" in i.nodeid.replace("\\", "/")]
+    why = browser_missing() if browser_items else None
+    if why is None:
+        return
+    if browser_required():
+        raise pytest.UsageError(f"REQUIRE_BROWSER is set but the browser tests cannot run: {why}")
+    config.stash[_BROWSER_SKIP] = why
+    for item in browser_items:
+        item.add_marker(pytest.mark.skip(reason=f"browser tests skipped: {why}"))
+
+
+def pytest_terminal_summary(terminalreporter: Any, exitstatus: int, config: pytest.Config) -> None:
+    why = config.stash.get(_BROWSER_SKIP, None)
+    if why is not None:
+        bar = "!" * 78
+        terminalreporter.write_line(bar, red=True, bold=True)
+        terminalreporter.write_line(f"BROWSER TESTS SKIPPED: {why}", red=True, bold=True)
+        terminalreporter.write_line("(set REQUIRE_BROWSER=1 to make this an error)", red=True)
+        terminalreporter.write_line(bar, red=True, bold=True)
+
+
+_BROWSER_SKIP = pytest.StashKey[str]()

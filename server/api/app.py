@@ -10,20 +10,30 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import anyio.to_thread
 from fastapi import FastAPI
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
 
 from server.run_store import RunStore, RunStoreError
 from server.scenario import load_scenario
 from server.settings import ENV_NAMES, Settings, SettingsError
 
-from . import mission, path, runs, scenarios, state, telemetry
+from . import mission, path, runs, scenarios, state, telemetry, viewer, viewer_relay
 from .errors import install_error_handlers
 from .host import TwinHost
 from .limits import BodyLimitMiddleware
 
+if TYPE_CHECKING:
+    from server.viewer.service import Viewer
+
 API_VERSION = "0.1.0"
+
+WEB_DIR = Path(__file__).resolve().parents[2] / "web"
+"""The operator console's static files, served at ``/``."""
 
 _TAGS = [
     {"name": "state", "description": "Liveness and the twin's latest state."},
@@ -32,6 +42,7 @@ _TAGS = [
     {"name": "scenarios", "description": "Scenarios that can be loaded."},
     {"name": "telemetry", "description": "Telemetry frames: JSON, CSV and a WebSocket."},
     {"name": "runs", "description": "Stored missions: their telemetry and metrics."},
+    {"name": "viewer", "description": "The live 3D view and the path drawn on it."},
 ]
 
 _DESCRIPTION = """\
@@ -66,6 +77,15 @@ def open_run_store(settings: Settings) -> RunStore:
     return store
 
 
+def start_viewer(host: TwinHost) -> Viewer:
+    """The live 3D view of ``host``, started (viser on loopback, relayed at ``/viewer/``)."""
+    from server.viewer.service import Viewer
+
+    v = Viewer(host)
+    v.start()
+    return v
+
+
 def create_app(settings: Settings) -> FastAPI:
     """The API for ``settings``; run it with its lifespan (uvicorn, or ``with TestClient``)."""
     host = TwinHost(settings.time_scale)
@@ -77,10 +97,15 @@ def create_app(settings: Settings) -> FastAPI:
         writer = runs.RunWriter(store)
         app.state.run_store, app.state.run_writer = store, writer
         host.sink = writer.put
+        app.state.viewer = None
         try:
             await anyio.to_thread.run_sync(host.load, scenario)
+            if settings.viewer:
+                app.state.viewer = await anyio.to_thread.run_sync(start_viewer, host)
             yield
         finally:
+            if app.state.viewer is not None:
+                await anyio.to_thread.run_sync(app.state.viewer.stop)
             await anyio.to_thread.run_sync(host.stop)
             await anyio.to_thread.run_sync(writer.close)
             await anyio.to_thread.run_sync(store.close)
@@ -97,6 +122,13 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.host = host
     install_error_handlers(app)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
-    for module in (state, mission, path, scenarios, telemetry, runs):
+    for module in (state, mission, path, scenarios, telemetry, runs, viewer, viewer_relay):
         app.include_router(module.router)
+    app.add_api_route("/", console_page, include_in_schema=False)
+    app.mount("/static", StaticFiles(directory=WEB_DIR), name="static")
     return app
+
+
+def console_page() -> FileResponse:
+    """The operator console (``web/index.html``; its scripts and styles are under /static)."""
+    return FileResponse(WEB_DIR / "index.html", headers={"Cache-Control": "no-cache"})

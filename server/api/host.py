@@ -16,6 +16,7 @@ are done on the run writer's thread (``server.api.runs``), never on the simulati
 
 from __future__ import annotations
 
+import logging
 import queue
 import threading
 import time
@@ -40,6 +41,8 @@ from server.twin import Twin
 from .ring import TELEMETRY_RING_ROWS, TelemetryRing
 
 T = TypeVar("T")
+
+log = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 3.0
 """How long a request waits for the simulation thread to apply its command [s]."""
@@ -187,6 +190,7 @@ class Session:
         self._run_pending: list[NDArray[np.float64]] = []
         self._run_flushed_at = 0.0
         self.runner = RealTimeRunner(self.twin, time_scale=time_scale, on_step=self._on_step)
+        self._step_hooks: tuple[Callable[[Twin], None], ...] = ()
         self.state_body: tuple[int, bytes] | None = None
         """The serialised ``/api/state`` of one snapshot (seq, JSON bytes), shared by requests."""
 
@@ -195,6 +199,12 @@ class Session:
         snap = twin.snapshot
         self.ring.push(snap.seq, snap.frame)
         self._mission.observe(twin, snap)
+        for hook in self._step_hooks:
+            try:
+                hook(twin)
+            except Exception:  # an observer's bug must not stop the simulation
+                log.exception("step hook %r failed and was removed", hook)
+                self.remove_step_hook(hook)
         if self._sink is not None:
             self._record_run(twin)
         while True:
@@ -273,6 +283,14 @@ class Session:
         self._end_run(twin, "stopped")
 
     # -- any thread --------------------------------------------------------------------------
+    def add_step_hook(self, hook: Callable[[Twin], None]) -> None:
+        """Call ``hook(twin)`` on the simulation thread after every step (an observer such as
+        the 3D view copying poses: it must be quick and must not change the twin)."""
+        self._step_hooks = (*self._step_hooks, hook)
+
+    def remove_step_hook(self, hook: Callable[[Twin], None]) -> None:
+        self._step_hooks = tuple(h for h in self._step_hooks if h != hook)
+
     def start(self) -> None:
         self.runner.start()
 

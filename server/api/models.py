@@ -182,6 +182,9 @@ class ScenarioList(ResponseModel):
     """The scenarios that can be loaded, and the one running."""
 
     current: str
+    max_speed_mps: float = Field(
+        description="The running scenario's top cruise speed [m/s] (`PUT /api/speed` limit)."
+    )
     scenarios: list[ScenarioInfo]
 
 

@@ -28,7 +28,11 @@ def list_scenarios(session: SessionDep) -> ScenarioList:
         except ScenarioError:
             continue
         found.append(ScenarioInfo(name=name, description=scenario.description))
-    return ScenarioList(current=session.scenario.name, scenarios=found)
+    return ScenarioList(
+        current=session.scenario.name,
+        max_speed_mps=session.scenario.drive.max_speed_mps,
+        scenarios=found,
+    )
 
 
 @router.post("/scenarios/{name}", response_model=ScenarioLoaded, responses=responses(404, 422, 503))

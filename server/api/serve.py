@@ -23,6 +23,8 @@ from server.settings import Settings, SettingsError, load_settings
 from .app import create_app
 
 GRACEFUL_SHUTDOWN_S = 5.0
+WS_MAX_BYTES = 64 * 2**20
+"""Largest WebSocket message accepted [bytes] (the 3D view relays scene data both ways)."""
 
 
 def base_url(settings: Settings) -> str:
@@ -77,7 +79,8 @@ def server_for(settings: Settings) -> uvicorn.Server:
         port=settings.port,
         workers=1,
         ws="websockets-sansio",
-        ws_per_message_deflate=False,
+        ws_per_message_deflate=False,  # viser's frames are compressed already
+        ws_max_size=WS_MAX_BYTES,
         lifespan="on",
         access_log=False,
         timeout_graceful_shutdown=int(GRACEFUL_SHUTDOWN_S),
@@ -93,6 +96,7 @@ def serve(flags: Mapping[str, object], environ: Mapping[str, str] | None = None)
     server = server_for(settings)
     url = base_url(settings)
     print(f"rovertwin: serving scenario {scenario.name} at {url}", flush=True)
+    print(f"rovertwin: operator console {url}/", flush=True)
     print(f"rovertwin: API docs {url}/docs  state {url}/api/state", flush=True)
     try:
         with _signals_end_quietly():

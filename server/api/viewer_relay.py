@@ -1,0 +1,106 @@
+"""The 3D view under the API's origin: viser's client page at ``/viewer/`` and its WebSocket.
+
+viser's browser client is one self-contained HTML file shipped in the viser package. It opens
+its WebSocket at its own page address without the trailing slash (``ws://HOST/viewer``); this
+route relays that socket, frame for frame, to the viser server on loopback, echoing the
+``viser-v<version>`` subprotocol viser requires. So a single port (and one proxy or Docker
+mapping) serves the console, the API and the 3D view.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from functools import cache
+from pathlib import Path
+
+import viser
+import websockets
+from fastapi import APIRouter, Request, WebSocket
+from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from starlette.websockets import WebSocketDisconnect
+
+router = APIRouter(include_in_schema=False)
+
+SUBPROTOCOL_PREFIX = "viser-v"
+
+
+@cache
+def client_page() -> bytes:
+    """viser's client page (read once)."""
+    return (Path(viser.__file__).parent / "client" / "build" / "index.html").read_bytes()
+
+
+@router.get("/viewer")
+def viewer_redirect() -> RedirectResponse:
+    return RedirectResponse("/viewer/", status_code=307)
+
+
+@router.get("/viewer/")
+def viewer_page(request: Request) -> Response:
+    """The 3D view (viser's client); 404 when the server runs without it."""
+    if getattr(request.app.state, "viewer", None) is None:
+        return Response("the 3D view is off on this server", status_code=404)
+    return HTMLResponse(client_page(), headers={"Cache-Control": "no-cache"})
+
+
+async def _pump_up(client: WebSocket, upstream: websockets.ClientConnection) -> None:
+    while True:
+        message = await client.receive()
+        if message["type"] == "websocket.disconnect":
+            return
+        data = message.get("bytes")
+        if data is not None:
+            await upstream.send(data)
+        elif message.get("text") is not None:
+            await upstream.send(message["text"])
+
+
+async def _pump_down(client: WebSocket, upstream: websockets.ClientConnection) -> None:
+    async for data in upstream:
+        if isinstance(data, bytes):
+            await client.send_bytes(data)
+        else:
+            await client.send_text(data)
+
+
+@router.websocket("/viewer")
+async def viewer_socket(client: WebSocket) -> None:
+    """Relay a browser's viser socket to the viser server on loopback."""
+    viewer = getattr(client.app.state, "viewer", None)
+    offered = [p for p in client.scope.get("subprotocols", []) if p.startswith(SUBPROTOCOL_PREFIX)]
+    if viewer is None or not offered:
+        await client.close(code=1008)
+        return
+    try:
+        upstream = await websockets.connect(
+            f"ws://127.0.0.1:{viewer.port}",
+            subprotocols=[websockets.Subprotocol(offered[0])],
+            compression=None,
+            max_size=None,
+            open_timeout=5.0,
+        )
+    except (OSError, websockets.WebSocketException, TimeoutError):
+        await client.close(code=1011)
+        return
+    await client.accept(subprotocol=upstream.subprotocol)
+    tasks = [
+        asyncio.create_task(_pump_up(client, upstream)),
+        asyncio.create_task(_pump_down(client, upstream)),
+    ]
+    try:
+        await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        for task in tasks:
+            task.cancel()
+        for task in tasks:
+            with contextlib.suppress(
+                asyncio.CancelledError,
+                WebSocketDisconnect,
+                websockets.WebSocketException,
+                RuntimeError,
+            ):
+                await task
+        await upstream.close()
+        with contextlib.suppress(RuntimeError, WebSocketDisconnect):
+            await client.close()

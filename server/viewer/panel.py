@@ -1,0 +1,90 @@
+"""The 3D view's own control panel (viser GUI): it mirrors the console's main controls.
+
+Every callback only submits a command (``CommandSender``) or changes the view; nothing here
+touches the twin. ``Panel.refresh`` shows the twin's state a few times a second.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from server import commands as cmd
+from server.snapshot import Snapshot
+
+from .command_sender import CommandSender
+from .path_draft import PathDraft
+
+MISSION_BUTTONS: tuple[tuple[str, Callable[[], cmd.Command]], ...] = (
+    ("Start", cmd.StartMission),
+    ("Pause", cmd.PauseMission),
+    ("Resume", cmd.ResumeMission),
+    ("Stop", cmd.StopMission),
+    ("Reset", cmd.ResetMission),
+    ("Pickup", cmd.StartPickup),
+)
+
+
+class Panel:
+    """The panel's widgets and their callbacks."""
+
+    def __init__(
+        self, server: viser.ViserServer, sender: CommandSender, draft: PathDraft, v_max: float
+    ) -> None:
+        self.sender = sender
+        self.draft = draft
+        gui = server.gui
+        with gui.add_folder("Mission"):
+            self.status = gui.add_markdown("starting…")
+            for label, make in MISSION_BUTTONS:
+                gui.add_button(label).on_click(self._submitter(make))
+            self.speed = gui.add_slider(
+                "Speed [m/s]", min=0.0, max=v_max, step=0.01, initial_value=0.0
+            )
+            self.speed.on_update(self._speed_changed)
+        with gui.add_folder("Path"):
+            self.drawing = gui.add_checkbox("Draw on terrain", initial_value=False)
+            self.drawing.on_update(lambda _e: draft.set_drawing(self.drawing.value))
+            gui.add_button("Undo point").on_click(lambda _e: draft.undo())
+            gui.add_button("Clear drawing").on_click(lambda _e: draft.clear())
+            gui.add_button("Send drawn path").on_click(
+                lambda _e: sender.submit_path(draft.points())
+            )
+            self.draft_info = gui.add_markdown("no points drawn")
+        self.result = gui.add_markdown("")
+        self._speed_shown = -1.0
+        self._draft_shown = -1
+
+    def _submitter(self, make: Callable[[], cmd.Command]) -> Callable[[viser.GuiEvent[Any]], None]:
+        def submit(_event: viser.GuiEvent[Any]) -> None:
+            self.sender.submit(make())
+
+        return submit
+
+    def _speed_changed(self, event: viser.GuiEvent[Any]) -> None:
+        if event.client is None:  # set by refresh, not by a user
+            return
+        self.sender.submit(cmd.SetSpeed(float(self.speed.value)))
+
+    def refresh(self, snap: Snapshot, viewers: int) -> None:
+        """Show the twin's state (call from the viewer thread)."""
+        faults = ", ".join(snap.faults) if snap.faults else "none"
+        self.status.content = (
+            f"**{snap.mode.value}** · t = {snap.t:.1f} s · v = {snap['v']:.2f} m/s  \n"
+            f"faults: {faults} · viewers: {viewers}"
+        )
+        if snap.speed_set_mps != self._speed_shown:
+            self._speed_shown = snap.speed_set_mps
+            self.speed.value = min(snap.speed_set_mps, self.speed.max)  # type: ignore[misc]
+        if self.drawing.value != self.draft.drawing:
+            self.drawing.value = self.draft.drawing  # type: ignore[misc]
+        if self.draft.version != self._draft_shown:
+            self._draft_shown = self.draft.version
+            n = len(self.draft.points())
+            self.draft_info.content = f"{n} point{'s' if n != 1 else ''} drawn" + (
+                " (click the terrain)" if self.draft.drawing else ""
+            )
+        if self.result.content != self.sender.last:
+            self.result.content = self.sender.last

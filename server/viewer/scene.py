@@ -1,0 +1,293 @@
+"""The viser scene of one session's twin: built once from its model, then moved by snapshots.
+
+Nodes (all under ``/twin``, removed together when a new scenario is loaded):
+``terrain`` (the height field), ``rover/<body>`` (one frame per MuJoCo body, meshes inside),
+``path`` and ``waypoints`` (the desired path, draped on the ground), ``trail/<k>`` (where the
+rover drove in this mission, in chunks), ``lookahead`` (the pure-pursuit target),
+``arm_waypoints/<k>`` (the arm's task-space waypoints, once planned) and ``draft`` (a path
+being drawn). ``update`` runs on the viewer thread only.
+"""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from server.api.host import Session
+from server.mission_modes import Mode
+from server.sim.height_grid import HeightGrid
+from server.snapshot import Snapshot
+
+from .body_meshes import body_meshes
+from .path_draft import PathDraft
+from .pose_feed import PoseFeed
+from .terrain_mesh import terrain_mesh
+
+ROOT = "/twin"
+LIFT_M = 0.04
+"""Lines and markers are drawn this far [m] above the ground so the terrain does not hide them."""
+DRAPE_STEP_M = 0.25
+"""Path segments are split into pieces of at most this length [m] to follow the ground."""
+TRAIL_STEP_M = 0.10
+"""A trail point is added each time the rover has moved this far [m]."""
+POSE_EPS_M = 1e-5
+"""Poses that moved less than this [m, and quaternion units] since the last ones sent are not
+re-sent (an idle rover still steps 25 times a second)."""
+TRAIL_CHUNK = 40
+"""Trail points per scene node: older chunks are never re-sent."""
+
+PATH_RGB = (60, 200, 255)
+TRAIL_RGB = (255, 240, 120)
+LOOKAHEAD_RGB = (255, 80, 200)
+ARM_WAYPOINT_RGB = (120, 255, 120)
+DRAFT_RGB = (255, 255, 255)
+
+
+def drape(
+    grid: HeightGrid, xy: NDArray[np.float64], step: float = DRAPE_STEP_M
+) -> NDArray[np.float64]:
+    """Points (m, 3) along the polyline ``xy`` (n, 2), at most ``step`` [m] apart, on the
+    ground plus ``LIFT_M``."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if len(xy) < 2:
+        pts = xy
+    else:
+        pieces = [xy[:1]]
+        for a, b in itertools.pairwise(xy):
+            n = max(int(np.ceil(np.hypot(*(b - a)) / step)), 1)
+            s = np.arange(1, n + 1)[:, None] / n
+            pieces.append(a + s * (b - a))
+        pts = np.concatenate(pieces)
+    inside = grid.contains(pts[:, 0], pts[:, 1])
+    z = np.where(
+        inside,
+        grid.height_at(np.clip(pts[:, 0], grid.x0, grid.x1), np.clip(pts[:, 1], grid.y0, grid.y1)),
+        grid.z_max,
+    )
+    return np.column_stack([pts, z + LIFT_M])
+
+
+def segments(points: NDArray[np.float64]) -> NDArray[np.float32]:
+    """Consecutive point pairs (n − 1, 2, 3) of a polyline, for ``add_line_segments``."""
+    return np.asarray(np.stack([points[:-1], points[1:]], axis=1), dtype=np.float32)
+
+
+class TwinScene:
+    """The scene nodes of one session, and their updates."""
+
+    def __init__(self, server: viser.ViserServer, session: Session, draft: PathDraft) -> None:
+        self.server = server
+        self.session = session
+        self.draft = draft
+        twin = session.twin
+        self.grid = twin.grid
+        meshes = body_meshes(twin.sim.model)
+        self.feed = PoseFeed(
+            np.array([b.body_id for b in meshes], dtype=np.int64), twin.sim.ids.arm_mount_body
+        )
+        scene = server.scene
+        self._nodes: list[Any] = []
+        self._nodes.append(
+            scene.add_mesh_trimesh(f"{ROOT}/terrain", terrain_mesh(self.grid), cast_shadow=False)
+        )
+        self._frames = []
+        for body in meshes:
+            frame = scene.add_frame(f"{ROOT}/rover/{body.name}", show_axes=False)
+            for k, part in enumerate(body.parts):
+                scene.add_mesh_simple(
+                    f"{ROOT}/rover/{body.name}/part{k}", part.vertices, part.faces, color=part.rgb
+                )
+            self._frames.append(frame)
+        self._nodes.extend(self._frames)
+        self._lookahead = scene.add_icosphere(
+            f"{ROOT}/lookahead", radius=0.08, color=LOOKAHEAD_RGB, visible=False, cast_shadow=False
+        )
+        self._nodes.append(self._lookahead)
+        self._path_nodes: list[Any] = []
+        self._path_version = -1
+        self._trail_nodes: list[Any] = []
+        self._trail: list[NDArray[np.float64]] = []
+        self._trail_sent = 0
+        self._mode: Mode | None = None
+        self._arm_nodes: list[Any] = []
+        self._arm_waypoints: NDArray[np.float64] | None = None
+        self._draft_nodes: list[Any] = []
+        self._draft_version = -1
+        self._pose_key = -2
+        self._sent_pos: NDArray[np.float64] | None = None
+        self._sent_quat = np.zeros((0, 4))
+        session.add_step_hook(self.feed.capture)
+
+    # -- poses, every frame ------------------------------------------------------------------
+    def invalidate(self) -> None:
+        """Send the poses at the next ``update_poses`` even if they have not changed."""
+        self._pose_key = -2
+        self._sent_pos = None
+
+    def update_poses(self, now: float) -> bool:
+        """Move the bodies to their pose at wall time ``now``; True if anything was sent."""
+        got = self.feed.at(now)
+        if got is None:
+            return False
+        pos, quat, key = got
+        if key != -1 and key == self._pose_key:
+            return False
+        self._pose_key = key
+        if (
+            self._sent_pos is not None
+            and np.max(np.abs(pos - self._sent_pos)) < POSE_EPS_M
+            and np.max(np.abs(quat - self._sent_quat)) < POSE_EPS_M
+        ):
+            return False  # standing still: nothing new to draw
+        self._sent_pos, self._sent_quat = pos, quat
+        with self.server.atomic():
+            for frame, p, q in zip(self._frames, pos, quat, strict=True):
+                frame.position = p
+                frame.wxyz = q
+        return True
+
+    # -- the rest, a few times a second ------------------------------------------------------
+    def update_overlays(self) -> None:
+        snap = self.session.twin.snapshot
+        with self.server.atomic():
+            self._update_path(snap)
+            self._update_trail(snap)
+            self._update_lookahead(snap)
+            self._update_arm_waypoints()
+            self._update_draft()
+
+    def _update_path(self, snap: Snapshot) -> None:
+        if snap.path_version == self._path_version:
+            return
+        self._path_version = snap.path_version
+        self._remove(self._path_nodes)
+        scene = self.server.scene
+        line = drape(self.grid, snap.path)
+        self._path_nodes = [
+            scene.add_line_segments(f"{ROOT}/path", segments(line), PATH_RGB, thickness=0.05),
+            scene.add_point_cloud(
+                f"{ROOT}/waypoints",
+                drape(self.grid, snap.path, step=np.inf).astype(np.float32),
+                PATH_RGB,
+                point_size=0.18,
+                point_shape="circle",
+                precision="float32",
+            ),
+        ]
+
+    def _update_trail(self, snap: Snapshot) -> None:
+        mode = snap.mode
+        if mode is not self._mode:
+            if mode is Mode.IDLE or (mode is Mode.DRIVING and self._mode is Mode.IDLE):
+                self._clear_trail()  # a reset, or a new mission: the trail is this mission's
+            self._mode = mode
+        if mode not in (Mode.DRIVING, Mode.PAUSED, Mode.ARM):
+            return
+        p = drape(self.grid, np.array([[snap["x"], snap["y"]]]))[0]
+        if not self._trail or np.hypot(*(p[:2] - self._trail[-1][:2])) >= TRAIL_STEP_M:
+            self._trail.append(p)
+        if len(self._trail) - self._trail_sent >= TRAIL_CHUNK:
+            self._flush_trail()
+
+    def _flush_trail(self) -> None:
+        start = max(self._trail_sent - 1, 0)
+        chunk = np.array(self._trail[start:])
+        if len(chunk) >= 2:
+            name = f"{ROOT}/trail/{len(self._trail_nodes)}"
+            self._trail_nodes.append(
+                self.server.scene.add_line_segments(
+                    name, segments(chunk), TRAIL_RGB, thickness=0.04
+                )
+            )
+            self._trail_sent = len(self._trail)
+
+    def _clear_trail(self) -> None:
+        self._remove(self._trail_nodes)
+        self._trail, self._trail_sent = [], 0
+
+    def _update_lookahead(self, snap: Snapshot) -> None:
+        driving = snap.mode is Mode.DRIVING
+        if driving:
+            p = drape(self.grid, np.array([[snap["lookahead_x"], snap["lookahead_y"]]]))[0]
+            self._lookahead.position = p
+        if self._lookahead.visible != driving:
+            self._lookahead.visible = driving
+
+    def _update_arm_waypoints(self) -> None:
+        wp = self.feed.arm_waypoints
+        if wp is self._arm_waypoints:
+            return
+        self._arm_waypoints = wp
+        self._remove(self._arm_nodes)
+        if wp is None:
+            return
+        scene = self.server.scene
+        for k, p in enumerate(wp):
+            self._arm_nodes.append(
+                scene.add_icosphere(
+                    f"{ROOT}/arm_waypoints/{k + 1}",
+                    radius=0.03,
+                    color=ARM_WAYPOINT_RGB,
+                    position=p,
+                    cast_shadow=False,
+                    opacity=0.7,
+                )
+            )
+            # A child of its sphere: removed with it.
+            scene.add_label(
+                f"{ROOT}/arm_waypoints/{k + 1}/label", str(k + 1), position=(0.0, 0.0, 0.05)
+            )
+
+    def _update_draft(self) -> None:
+        version = self.draft.version
+        if version == self._draft_version:
+            return
+        self._draft_version = version
+        self._remove(self._draft_nodes)
+        pts = self.draft.points()
+        if len(pts) == 0:
+            return
+        lifted = pts + np.array([0.0, 0.0, LIFT_M])
+        scene = self.server.scene
+        self._draft_nodes.append(
+            scene.add_point_cloud(
+                f"{ROOT}/draft/points",
+                lifted.astype(np.float32),
+                DRAFT_RGB,
+                point_size=0.25,
+                point_shape="circle",
+                precision="float32",
+            )
+        )
+        if len(pts) >= 2:
+            line = drape(self.grid, pts[:, :2])
+            self._draft_nodes.append(
+                scene.add_line_segments(
+                    f"{ROOT}/draft/line", segments(line), DRAFT_RGB, thickness=0.05
+                )
+            )
+
+    # -- life cycle ----------------------------------------------------------------------------
+    @property
+    def rover_position(self) -> NDArray[np.float64] | None:
+        """The chassis position [m] (the first body), or None before the first step."""
+        frame = self.feed.latest
+        return None if frame is None else frame.pos[0]
+
+    @staticmethod
+    def _remove(nodes: list[Any]) -> None:
+        for node in nodes:
+            node.remove()
+        nodes.clear()
+
+    def remove(self) -> None:
+        """Take every node of this scene away and stop listening to the session."""
+        self.session.remove_step_hook(self.feed.capture)
+        for group in (self._path_nodes, self._trail_nodes, self._arm_nodes, self._draft_nodes):
+            self._remove(group)
+        self._remove(self._nodes)
+        self._frames = []

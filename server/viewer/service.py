@@ -1,0 +1,191 @@
+"""``Viewer``: the viser server beside the API, and the thread that keeps its scene current.
+
+viser listens on loopback only, on a port the OS picks; browsers reach it through the API's
+``/viewer/`` relay (``server.api.viewer_relay``), so the twin needs one public port. The
+viewer thread redraws the bodies ``RATE_HZ`` times a second (between the two latest steps,
+``PoseFeed``), the overlays and the panel ``OVERLAY_HZ`` times a second, and rebuilds the
+scene when a new scenario is loaded. A failure in the viewer is logged and never reaches the
+simulation.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import logging
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import viser
+
+from server.api.host import Session, SimUnavailableError, TwinHost
+
+from .command_sender import CommandSender
+from .panel import Panel
+from .path_draft import PathDraft
+from .scene import TwinScene
+from .terrain_mesh import ray_hit
+
+log = logging.getLogger(__name__)
+
+RATE_HZ = 40.0
+"""Body poses per second sent to the browsers (steps come at 25 Hz: see ``PoseFeed``)."""
+OVERLAY_HZ = 8.0
+"""Path, trail, look-ahead, arm waypoints and the panel: refreshes per second."""
+FOLLOW_HZ = 10.0
+"""Camera moves per second for a browser that follows the rover."""
+CAMERA_OFFSET_M = np.array([-7.0, -5.0, 4.5])
+"""Where a new browser's camera starts, relative to the rover [m]."""
+
+
+class Viewer:
+    """The live 3D view of ``host``'s twin; ``start`` it, ``stop`` it."""
+
+    def __init__(self, host: TwinHost) -> None:
+        self.host = host
+        self.draft = PathDraft()
+        self.server: viser.ViserServer | None = None
+        self.sender = CommandSender(host)
+        self._scene: TwinScene | None = None
+        self._panel: Panel | None = None
+        self._follow: set[int] = set()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.frames_sent = 0
+        """Pose batches sent since start (all browsers)."""
+
+    # -- life cycle ----------------------------------------------------------------------------
+    def start(self) -> None:
+        # viser prints a banner with its own address: not for users (they use /viewer/).
+        with contextlib.redirect_stdout(io.StringIO()):
+            server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        server.gui.configure_theme(
+            show_share_button=False,
+            show_logo=False,
+            dark_mode=True,
+            brand_color=(217, 110, 56),
+        )
+        server.scene.set_up_direction("+z")
+        server.scene.add_light_directional(
+            "/sun", color=(255, 236, 214), intensity=2.0, wxyz=(0.88, 0.28, -0.36, 0.0)
+        )
+        server.scene.on_click()(self._clicked)
+        server.on_client_connect(self._connected)
+        server.on_client_disconnect(lambda client: self._follow.discard(client.client_id))
+        self.server = server
+        self._thread = threading.Thread(target=self._loop, name="viewer", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        self.sender.close()
+        if self.server is not None:
+            with contextlib.redirect_stdout(io.StringIO()):  # viser says "Server stopped"
+                self.server.stop()
+
+    @property
+    def port(self) -> int:
+        """viser's loopback port."""
+        assert self.server is not None
+        return self.server.get_port()
+
+    @property
+    def clients(self) -> int:
+        """Browsers connected to the 3D view now."""
+        return 0 if self.server is None else len(self.server.get_clients())
+
+    # -- browsers --------------------------------------------------------------------------
+    def _connected(self, client: viser.ClientHandle) -> None:
+        follow = client.gui.add_checkbox("Follow rover", initial_value=False)
+
+        def toggled(_event: viser.GuiEvent[Any]) -> None:
+            if follow.value:
+                self._follow.add(client.client_id)
+            else:
+                self._follow.discard(client.client_id)
+
+        follow.on_update(toggled)
+        scene = self._scene
+        rover = None if scene is None else scene.rover_position
+        if rover is not None:
+            client.camera.look_at = rover
+            client.camera.position = rover + CAMERA_OFFSET_M
+
+    def _clicked(self, event: viser.SceneClickEvent) -> None:
+        scene = self._scene
+        if scene is None or not self.draft.drawing:
+            return
+        hit = ray_hit(
+            scene.grid,
+            np.asarray(event.ray_origin, dtype=np.float64),
+            np.asarray(event.ray_direction, dtype=np.float64),
+        )
+        if hit is not None:
+            self.draft.add(hit)
+
+    # -- the viewer thread -------------------------------------------------------------------
+    def _loop(self) -> None:
+        period = 1.0 / RATE_HZ
+        every_overlay = max(round(RATE_HZ / OVERLAY_HZ), 1)
+        every_follow = max(round(RATE_HZ / FOLLOW_HZ), 1)
+        tick = 0
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                self._frame(tick % every_overlay == 0, tick % every_follow == 0)
+            except Exception:
+                log.exception("the 3D view failed to update; retrying")
+                self._stop.wait(1.0)
+            tick += 1
+            next_t += period
+            delay = next_t - time.monotonic()
+            if delay < -period:  # far behind (a stall): skip, don't burst
+                next_t = time.monotonic()
+            elif delay > 0:
+                self._stop.wait(delay)
+
+    def _frame(self, overlays: bool, follow: bool) -> None:
+        server = self.server
+        assert server is not None
+        try:
+            session = self.host.session
+        except SimUnavailableError:
+            return
+        scene = self._scene
+        if scene is None or scene.session is not session:
+            scene = self._rebuild(server, session)
+        if self.clients == 0:
+            scene.invalidate()  # nobody watches; the next browser gets fresh poses
+        elif scene.update_poses(time.monotonic()):
+            self.frames_sent += 1
+        if overlays:
+            scene.update_overlays()
+            assert self._panel is not None
+            self._panel.refresh(session.twin.snapshot, self.clients)
+        if follow and self._follow:
+            self._move_cameras(server, scene)
+
+    def _rebuild(self, server: viser.ViserServer, session: Session) -> TwinScene:
+        if self._scene is not None:
+            self._scene.remove()
+        self.draft.clear()
+        self._scene = TwinScene(server, session, self.draft)
+        if self._panel is None:
+            v_max = session.scenario.drive.max_speed_mps
+            self._panel = Panel(server, self.sender, self.draft, v_max)
+        return self._scene
+
+    def _move_cameras(self, server: viser.ViserServer, scene: TwinScene) -> None:
+        rover = scene.rover_position
+        if rover is None:
+            return
+        for client_id, client in server.get_clients().items():
+            if client_id in self._follow:
+                offset = client.camera.position - client.camera.look_at
+                with client.atomic():
+                    client.camera.look_at = rover
+                    client.camera.position = rover + offset
