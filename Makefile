@@ -16,12 +16,18 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-# OSMesa lets MuJoCo render the mission video without a display (Debian: libosmesa6).
+# OSMesa lets MuJoCo render the mission video without a display (Debian: libosmesa6);
+# Chromium runs the browser tests (Debian: chromium; Playwright drives it, nothing is downloaded).
+SYSTEM_PACKAGES := libosmesa6 chromium
 system-deps:
-	@if ldconfig -p 2>/dev/null | grep -q libOSMesa; then :; \
+	@missing=""; \
+	ldconfig -p 2>/dev/null | grep -q libOSMesa || missing="$$missing libosmesa6"; \
+	[ -x /usr/bin/chromium ] || missing="$$missing chromium"; \
+	if [ -z "$$missing" ]; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6; \
-	else echo "note: install OSMesa (Debian: sudo apt-get install libosmesa6) for mission videos"; fi
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	else echo "note: install$$missing (Debian: sudo apt-get install$$missing):" \
+		"OSMesa for mission videos, Chromium for the browser tests"; fi
 
 # The twin served in real time (REST API; Ctrl-C stops it).
 run: $(STAMP) system-deps

@@ -341,6 +341,8 @@ class Twin:
             return refused("arm_busy", "the arm has already run in this mission; reset first")
         if self.sample_xy is None:
             return refused("no_sample", "this scenario has no sample to pick")
+        if not self.arm.has_reading:  # asked before the first step since placement: look now
+            self.arm.observe(self.sim.read()[1].camera_pos)
         self._begin_arm(self.sim.time)
         return ACCEPTED
 

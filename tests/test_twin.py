@@ -129,3 +129,25 @@ def test_reset_returns_exactly_to_the_placed_state(twin: Twin, drive_steps: int)
     twin.step()
     for key in ("x", "y", "z", "yaw", "rocker_L", "bogie_R"):
         assert twin.snapshot[key] == pytest.approx(placed[key], abs=1e-9), key
+
+
+def test_pickup_asked_before_the_first_step_plans_from_a_fresh_reading(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """A pickup drained in the very first step after placement (no camera reading yet) starts
+    the arm phase instead of failing the step."""
+    from server.scenario import load_scenario
+    from tests.browser.conftest import browser_scenario
+
+    twin = Twin(load_scenario(str(browser_scenario(tmp_path_factory.mktemp("pick")))))
+    ticket = twin.submit(cmd.StartPickup())
+    twin.step()
+    result = ticket.wait(0.0)
+    assert result is not None and result.accepted
+    assert twin.mode is Mode.ARM and twin.arm.plan is not None
+    twin.submit(cmd.ResetMission())
+    twin.step()
+    ticket = twin.submit(cmd.StartPickup())  # again straight after a reset
+    twin.step()
+    result = ticket.wait(0.0)
+    assert result is not None and result.accepted and twin.mode is Mode.ARM

@@ -115,3 +115,20 @@ def test_serve_with_a_bad_environment(
     err = capsys.readouterr().err.strip()
     expected = "telemetry_ws_hz: 100 is outside (0, 50] (from ROVERTWIN_TELEMETRY_WS_HZ)"
     assert err == f"rovertwin: error: {expected}"
+
+
+@pytest.mark.parametrize(
+    ("text", "on"), [("1", True), ("on", True), ("TRUE", True), ("0", False), (" off ", False)]
+)
+def test_the_viewer_switch(text: str, on: bool) -> None:
+    assert load_settings({}).viewer is True
+    assert load_settings({"ROVERTWIN_VIEWER": text}).viewer is on
+
+
+@pytest.mark.parametrize("text", ["", "2", "maybe", "nan"])
+def test_a_bad_viewer_switch_names_the_setting(text: str) -> None:
+    with pytest.raises(SettingsError) as err:
+        load_settings({"ROVERTWIN_VIEWER": text})
+    assert err.value.name == "viewer" and "ROVERTWIN_VIEWER" in err.value.message
+    with pytest.raises(SettingsError):
+        Settings(viewer=1)  # type: ignore[arg-type]
