@@ -143,7 +143,8 @@ class RealTimeRunner:
                     self.on_step(self.twin)
                 now = time.perf_counter()
                 self._last_step_wall = now
-                self._marks.append((now, self.twin.sim.time))
+                # Simulated time as steps × dt, not the twin's clock: a reset sets that back.
+                self._marks.append((now, self.steps * self.twin.dt))
                 if len(self._marks) > self._window:
                     del self._marks[0]
                 due += dt_wall

@@ -67,3 +67,24 @@ def test_no_sample_means_no_pickup(twin: Twin) -> None:
     twin.step()
     result = ticket.result
     assert result is not None and result.code == "no_sample"
+
+
+def test_the_real_time_factor_stays_positive_across_a_reset(twin: Twin) -> None:
+    """The twin's clock goes back to zero at a reset; the runner's factor must not."""
+    runner = RealTimeRunner(twin, time_scale=4.0, window=10)
+    runner.start()
+    try:
+        assert twin.submit(cmd.StartMission()).wait(5.0) == ACCEPTED
+        deadline = time.perf_counter() + 5.0
+        while twin.sim.time < 4.0 and time.perf_counter() < deadline:
+            time.sleep(0.02)
+        t_before = twin.sim.time
+        assert twin.submit(cmd.ResetMission()).wait(5.0) == ACCEPTED
+        factors = []
+        for _ in range(10):
+            time.sleep(0.03)
+            factors.append(runner.real_time_factor)
+        assert twin.sim.time < t_before  # the clock did go back
+        assert min(factors) > 0.0
+    finally:
+        runner.stop()
