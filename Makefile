@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SCENARIO ?= path1
 
-.PHONY: venv system-deps run mission test lint bench terrain clean
+.PHONY: venv system-deps run mission test lint bench terrain screenshots clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -c 'import sys; sys.exit("Python >= 3.11 is needed" if sys.version_info < (3, 11) else 0)'
@@ -49,6 +49,11 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.headless_speed
 	$(BIN)/python -m bench.pickup
 	$(BIN)/python -m bench.api_load
+	$(BIN)/python -m bench.streaming
+
+# The README's pictures of the console and the 3D view (a real server and browser).
+screenshots: $(STAMP) system-deps
+	$(BIN)/python -m scripts.screenshots --out docs/images
 
 terrain: $(STAMP)
 	$(BIN)/python -m server.sim.mars_terrain --out scenarios/terrain/mars_yard.stl

@@ -36,8 +36,9 @@ OVERLAY_HZ = 8.0
 """Path, trail, look-ahead, arm waypoints and the panel: refreshes per second."""
 FOLLOW_HZ = 10.0
 """Camera moves per second for a browser that follows the rover."""
-CAMERA_OFFSET_M = np.array([-7.0, -5.0, 4.5])
-"""Where a new browser's camera starts, relative to the rover [m]."""
+CAMERA_OFFSET_M = np.array([3.0, -6.0, 3.0])
+"""Where a new browser's camera starts, relative to the rover [m] in its heading frame
+(to the right of it and a little ahead, looking at it: the arm works in front)."""
 
 
 class Viewer:
@@ -110,10 +111,15 @@ class Viewer:
 
         follow.on_update(toggled)
         scene = self._scene
-        rover = None if scene is None else scene.rover_position
-        if rover is not None:
+        frame = None if scene is None else scene.feed.latest
+        if frame is not None:
+            rover, (w, x, y, z) = frame.pos[0], frame.quat[0]
+            yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+            c, s = np.cos(yaw), np.sin(yaw)
+            ox, oy, oz = CAMERA_OFFSET_M
+            # Position first: viser's position setter moves look_at along with it.
+            client.camera.position = rover + np.array([c * ox - s * oy, s * ox + c * oy, oz])
             client.camera.look_at = rover
-            client.camera.position = rover + CAMERA_OFFSET_M
 
     def _clicked(self, event: viser.SceneClickEvent) -> None:
         scene = self._scene
@@ -187,5 +193,5 @@ class Viewer:
             if client_id in self._follow:
                 offset = client.camera.position - client.camera.look_at
                 with client.atomic():
+                    client.camera.position = rover + offset  # moves look_at by as much
                     client.camera.look_at = rover
-                    client.camera.position = rover + offset
