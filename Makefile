@@ -4,17 +4,41 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 SCENARIO ?= path1
+# Every dependency pinned: runtime (the Docker image installs these only) and development.
+LOCK     := requirements.lock
+DEV_LOCK := requirements-dev.lock
+PINS     := -c $(LOCK) -c $(DEV_LOCK)
+LOCK_VENV := .lock-venv
 
-.PHONY: venv system-deps run mission test lint bench terrain clean
+.PHONY: venv system-deps run mission test lint bench bench-quick lock terrain clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK) $(DEV_LOCK)
 	$(PYTHON) -c 'import sys; sys.exit("Python >= 3.11 is needed" if sys.version_info < (3, 11) else 0)'
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet $(PINS) --upgrade pip
+	$(BIN)/python -m pip install --quiet $(PINS) -e '.[dev]'
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+# Re-resolve the pins from pyproject.toml in a fresh environment (newest versions allowed):
+# the runtime set first (with the build backend), then what the dev extra adds on top.
+lock:
+	rm -rf $(LOCK_VENV)
+	$(PYTHON) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install --quiet --upgrade pip 'setuptools>=69'
+	$(LOCK_VENV)/bin/python -m pip install --quiet .
+	{ echo "# Runtime pins (the Docker image installs exactly these). Made by make lock on"; \
+	  echo "# Python $$($(LOCK_VENV)/bin/python -c 'import platform; print(platform.python_version())') (x86_64 Linux); do not edit by hand."; \
+	  $(LOCK_VENV)/bin/python -m pip freeze --all --exclude rovertwin; } > $(LOCK).new
+	$(LOCK_VENV)/bin/python -m pip install --quiet -c $(LOCK).new '.[dev]'
+	{ echo "# Development pins on top of $(LOCK) (make venv, make test). Made by make lock;"; \
+	  echo "# do not edit by hand."; \
+	  $(LOCK_VENV)/bin/python -m pip freeze --all --exclude rovertwin | grep -vxF -f $(LOCK).new; } \
+	  > $(DEV_LOCK).new
+	mv $(LOCK).new $(LOCK)
+	mv $(DEV_LOCK).new $(DEV_LOCK)
+	rm -rf $(LOCK_VENV)
 
 # OSMesa lets MuJoCo render the mission video without a display (Debian: libosmesa6).
 system-deps:
@@ -32,6 +56,7 @@ mission: $(STAMP) system-deps
 	$(BIN)/rovertwin run $(SCENARIO) --report reports/$(SCENARIO)
 
 lint: $(STAMP)
+	$(BIN)/hadolint Dockerfile
 	$(BIN)/ruff format --check .
 	$(BIN)/ruff check .
 	$(BIN)/mypy
@@ -39,13 +64,16 @@ lint: $(STAMP)
 test: lint
 	$(BIN)/pytest
 
+# Every bench/ script, one table (docs/performance.md keeps the latest: add ARGS=--write-docs).
 bench: $(STAMP)
-	$(BIN)/python -m bench.headless_speed
-	$(BIN)/python -m bench.pickup
-	$(BIN)/python -m bench.api_load
+	$(BIN)/python -m bench.suite $(ARGS)
+
+# The same, with short runs (for development; the figures are rougher).
+bench-quick: $(STAMP)
+	$(BIN)/python -m bench.suite --quick $(ARGS)
 
 terrain: $(STAMP)
 	$(BIN)/python -m server.sim.mars_terrain --out scenarios/terrain/mars_yard.stl
 
 clean:
-	rm -rf $(VENV) reports .mypy_cache .ruff_cache .pytest_cache
+	rm -rf $(VENV) $(LOCK_VENV) reports .mypy_cache .ruff_cache .pytest_cache

@@ -19,12 +19,13 @@ from server.arm_phase import ArmPose, ArmSettings
 from server.control.arm_scheduler import ArmSchedulerConfig
 from server.control.joint_servo import ArmGains, DriveGains
 from server.control.speed_profile import SpeedProfileConfig
+from server.data_dir import DATA_DIR_ENV, data_dir
 from server.sim.arm_model import ArmGeometry
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
 from server.sim.sample_model import SampleConfig
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-"""The scenarios shipped with the project."""
+SCENARIO_DIR = data_dir() / "scenarios"
+"""The scenarios shipped with the project (``ROVERTWIN_DATA_DIR`` moves them, see data_dir)."""
 
 
 class ScenarioError(ValueError):
@@ -342,6 +343,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if path.suffix != ".toml" and not path.exists():
         path = SCENARIO_DIR / f"{name_or_path}.toml"
     if not path.is_file():
+        if not SCENARIO_DIR.is_dir():
+            raise ScenarioError(
+                f"scenario not found: {name_or_path} (no scenarios folder at {SCENARIO_DIR}; "
+                f"set {DATA_DIR_ENV} to the folder that holds scenarios/)",
+                "scenario",
+            )
         known = ", ".join(scenario_names())
         raise ScenarioError(f"scenario not found: {name_or_path} (known: {known})", "scenario")
     try:
