@@ -1,7 +1,10 @@
 """Load on the served twin: N clients polling ``GET /api/state`` while the rover drives.
 
 ``python -m bench.api_load [--clients 100] [--hz 10] [--seconds 30] [--scenario path1]
-[--workers 1]``
+[--workers 1] [--quick] [--json PATH]``
+
+``--quick`` shortens the load to 5 s; ``--json PATH`` also writes the figures as one flat
+JSON object (``latency_p99_ms`` from the due time, ``rtf_min_ratio``, ``server_cpu_cores`` …).
 
 Starts ``rovertwin serve`` in a subprocess on a free port of 127.0.0.1 at time scale 1.0
 (the twin in real time), starts the mission so the rover drives, then runs N simulated
@@ -46,6 +49,8 @@ from typing import Any
 import httpx
 import numpy as np
 
+from .results import write_json
+
 HOST = "127.0.0.1"
 REPO = Path(__file__).resolve().parents[1]
 P99_TARGET_MS = 50.0
@@ -53,6 +58,8 @@ RTF_TARGET = 0.98
 HEALTH_HZ = 2.0
 START_TIMEOUT_S = 60.0
 REQUEST_TIMEOUT_S = 5.0
+QUICK_SECONDS = 5.0
+"""Length of the load with ``--quick`` [s]."""
 LATE_S = 0.010
 """A request sent more than this after its due time counts as sent late."""
 JSON_EVERY = 50
@@ -347,6 +354,36 @@ def percentiles_ms(samples_s: list[float]) -> tuple[float, float, float]:
     return float(p50), float(p95), float(p99)
 
 
+def figures_of(tally: Tally, rtf: list[float], args: argparse.Namespace) -> dict[str, float]:
+    """The run's figures, keyed with their units (for ``--json``)."""
+    s50, s95, s99 = percentiles_ms(tally.from_send_s)
+    d50, d95, d99 = percentiles_ms(tally.from_due_s)
+    wall = max(tally.elapsed_s, 1e-9)
+    out = {
+        "latency_p50_ms": d50,
+        "latency_p95_ms": d95,
+        "latency_p99_ms": d99,
+        "latency_from_send_p50_ms": s50,
+        "latency_from_send_p95_ms": s95,
+        "latency_from_send_p99_ms": s99,
+        "errors_count": float(tally.errors),
+        "requests_served_count": float(len(tally.from_send_s)),
+        "requests_wanted_count": float(tally.wanted),
+        "sent_late_count": float(tally.late),
+        "rtf_min_ratio": min(rtf) if rtf else float("nan"),
+        "rtf_mean_ratio": statistics.fmean(rtf) if rtf else float("nan"),
+        "health_samples_count": float(len(rtf)),
+        "load_gen_cpu_cores": tally.cpu_s / wall,
+        "load_wall_s": wall,
+        "clients_count": float(args.clients),
+        "client_rate_hz": float(args.hz),
+        "load_seconds_s": float(args.seconds),
+    }
+    if tally.server_cpu_s is not None:
+        out["server_cpu_cores"] = tally.server_cpu_s / wall
+    return out
+
+
 def report(tally: Tally, rtf: list[float], args: argparse.Namespace) -> bool:
     s50, s95, s99 = percentiles_ms(tally.from_send_s)
     d50, d95, d99 = percentiles_ms(tally.from_due_s)
@@ -394,7 +431,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=30.0, help="duration of the load (30)")
     parser.add_argument("--scenario", default="path1", help="scenario to serve (path1)")
     parser.add_argument("--workers", type=int, default=1, help="load processes (1)")
+    parser.add_argument("--quick", action="store_true", help=f"a {QUICK_SECONDS:g} s load")
+    parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
+    if args.quick:
+        args.seconds = QUICK_SECONDS
     if not (1 <= args.clients <= 2000 and 0 < args.hz <= 100 and 0 < args.seconds <= 600):
         parser.error("need 1 <= clients <= 2000, 0 < hz <= 100, 0 < seconds <= 600")
     if not 1 <= args.workers <= min(args.clients, 16):
@@ -408,6 +449,8 @@ def main(argv: list[str] | None = None) -> int:
             tally, rtf = load(base, port, proc.pid, args)
         finally:
             stop_server(proc)
+    if args.json:
+        write_json(args.json, figures_of(tally, rtf, args))
     return 0 if report(tally, rtf, args) else 1
 
 

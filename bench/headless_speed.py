@@ -8,7 +8,10 @@ parking-brake setting per step) from the same settled start. The two are run alt
 best of ``--repeats`` each, and printed as ratios measured in this one run. The replay does
 not switch the grasp welds, so its arm phase is physics of the same cost, not the same motion.
 
-    python -m bench.headless_speed
+    python -m bench.headless_speed [--repeats 3] [--quick] [--json PATH]
+
+``--quick`` runs each case once; ``--json PATH`` also writes the figures as one flat JSON
+object (``<case>_rtf_ratio``, ``<case>_loop_over_physics_ratio``, ``<case>_sim_s`` …).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +29,8 @@ from server.scenario import Scenario, load_scenario
 from server.sim.names import CORNERS, WHEELS
 from server.telemetry import PHASES
 from server.twin import Twin
+
+from .results import write_json
 
 TORQUE_COLUMNS = (
     [f"tau_drive_{w}" for w in WHEELS]
@@ -78,22 +84,41 @@ def cases() -> dict[str, Scenario]:
     }
 
 
-def main() -> None:
-    """Print the table."""
+def json_key(case: str) -> str:
+    """``path1 drive`` → ``path1_drive``."""
+    return case.replace(" ", "_")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the table (and write the JSON)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="runs per figure (best kept)")
-    args = parser.parse_args()
+    parser.add_argument("--quick", action="store_true", help="one run per figure")
+    parser.add_argument("--json", type=Path, help="also write the figures to this JSON file")
+    args = parser.parse_args(argv)
+    repeats = 1 if args.quick else args.repeats
+    if repeats < 1:
+        parser.error("--repeats must be >= 1")
+    figures: dict[str, float] = {"repeats_count": repeats}
     print(
         f"{'case':<15}{'sim [s]':>9}{'wall [s]':>10}{'RTF':>8}{'physics-only [s]':>18}"
         f"{'loop / physics':>16}"
     )
     for name, scenario in cases().items():
-        m = measure(scenario, args.repeats)
+        m = measure(scenario, repeats)
+        key = json_key(name)
+        figures[f"{key}_sim_s"] = m["sim_s"]
+        figures[f"{key}_wall_s"] = m["wall_s"]
+        figures[f"{key}_rtf_ratio"] = m["rtf"]
+        figures[f"{key}_physics_only_wall_s"] = m["bare_wall_s"]
+        figures[f"{key}_loop_over_physics_ratio"] = m["ratio"]
         print(
             f"{name:<15}{m['sim_s']:>9.1f}{m['wall_s']:>10.2f}{m['rtf']:>8.1f}"
             f"{m['bare_wall_s']:>18.2f}{m['ratio']:>16.3f}"
         )
     print("targets: RTF >= 20 (path 1 drive), >= 15 (whole mission); loop / physics <= 1.15")
+    if args.json:
+        write_json(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,79 @@
+"""The machine a benchmark ran on: CPU model, cores, memory, OS, Python and MuJoCo versions.
+
+Read from ``/proc/cpuinfo`` and ``/proc/meminfo`` (Linux); "unknown" where a figure cannot
+be read (another OS).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+
+GIB = 2**30
+
+
+@dataclass(frozen=True)
+class Machine:
+    """What the figures were measured on."""
+
+    cpu_model: str
+    cores: int
+    memory_gib: float | None
+    system: str
+    python: str
+    mujoco: str
+
+    def describe(self) -> str:
+        """One line: ``Intel Xeon …, 2 cores, 23.5 GiB memory, Linux 6.1; Python 3.11.7, …``."""
+        memory = f"{self.memory_gib:.1f} GiB memory" if self.memory_gib else "memory unknown"
+        return (
+            f"{self.cpu_model}, {self.cores} cores, {memory}, {self.system}; "
+            f"Python {self.python}, MuJoCo {self.mujoco}"
+        )
+
+
+def cpu_model(cpuinfo: str) -> str:
+    """The first ``model name`` of ``/proc/cpuinfo``'s text ("unknown CPU" if none)."""
+    for line in cpuinfo.splitlines():
+        name, _, value = line.partition(":")
+        if name.strip() == "model name" and value.strip():
+            return " ".join(value.split())
+    return "unknown CPU"
+
+
+def memory_gib(meminfo: str) -> float | None:
+    """``MemTotal`` of ``/proc/meminfo``'s text [GiB] (None if absent)."""
+    for line in meminfo.splitlines():
+        if line.startswith("MemTotal:"):
+            kib = int(line.split()[1])
+            return kib * 1024 / GIB
+    return None
+
+
+def _read(path: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return ""
+
+
+def _version(dist: str) -> str:
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def this_machine() -> Machine:
+    """The machine this process runs on."""
+    return Machine(
+        cpu_model=cpu_model(_read("/proc/cpuinfo")),
+        cores=os.cpu_count() or 1,
+        memory_gib=memory_gib(_read("/proc/meminfo")),
+        system=f"{platform.system()} {platform.release()}",
+        python=platform.python_version(),
+        mujoco=_version("mujoco"),
+    )
