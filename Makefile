@@ -64,11 +64,11 @@ lint: $(STAMP)
 test: lint
 	$(BIN)/pytest
 
-# Every bench/ script, one table (docs/performance.md keeps the latest: add ARGS=--write-docs).
+# Every bench/ script, one table, also written to docs/performance.md (several minutes).
 bench: $(STAMP)
-	$(BIN)/python -m bench.suite $(ARGS)
+	$(BIN)/python -m bench.suite --write-docs $(ARGS)
 
-# The same, with short runs (for development; the figures are rougher).
+# The same with short runs, for development (rougher figures; docs only with ARGS=--write-docs).
 bench-quick: $(STAMP)
 	$(BIN)/python -m bench.suite --quick $(ARGS)
 

@@ -210,7 +210,7 @@ def render_text(rows: list[Row]) -> str:
     lines = []
     for c in [head, *cells]:
         lines.append(
-            f"{c[0]:<{widths[0]}}  {c[1]:>{widths[1]}}  {c[2]:<{widths[2]}}  "
+            f"{c[0]:<{widths[0]}}  {c[1]:<{widths[1]}}  {c[2]:<{widths[2]}}  "
             f"{c[3]:<{widths[3]}}  {c[4]}".rstrip()
         )
     lines.insert(1, "-" * len(lines[0]))

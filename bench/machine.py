@@ -6,6 +6,7 @@ be read (another OS).
 
 from __future__ import annotations
 
+import contextlib
 import importlib.metadata
 import os
 import platform
@@ -36,12 +37,28 @@ class Machine:
 
 
 def cpu_model(cpuinfo: str) -> str:
-    """The first ``model name`` of ``/proc/cpuinfo``'s text ("unknown CPU" if none)."""
+    """The first CPU of ``/proc/cpuinfo``'s text: ``AMD EPYC (family 25, model 17, 2.6 GHz)``.
+
+    A virtual machine's model name can be as short as the vendor's line, so the family,
+    model and clock are added when given ("unknown CPU" without a model name).
+    """
+    fields: dict[str, str] = {}
     for line in cpuinfo.splitlines():
-        name, _, value = line.partition(":")
-        if name.strip() == "model name" and value.strip():
-            return " ".join(value.split())
-    return "unknown CPU"
+        name, sep, value = line.partition(":")
+        if not sep:
+            continue
+        if name.strip() == "processor" and fields:
+            break  # the first processor's block only
+        fields.setdefault(name.strip(), " ".join(value.split()))
+    model = fields.get("model name")
+    if not model:
+        return "unknown CPU"
+    extra = []
+    if fields.get("cpu family") and fields.get("model"):
+        extra.append(f"family {fields['cpu family']}, model {fields['model']}")
+    with contextlib.suppress(KeyError, ValueError):
+        extra.append(f"{float(fields['cpu MHz']) / 1000:.1f} GHz")
+    return f"{model} ({', '.join(extra)})" if extra else model
 
 
 def memory_gib(meminfo: str) -> float | None:

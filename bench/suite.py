@@ -94,8 +94,17 @@ def selected(only: str | None) -> list[Script]:
 
 
 def command_text(argv: Sequence[str]) -> str:
-    """How this run was asked for, to print and to record."""
-    return " ".join(["python -m bench.suite", *argv])
+    """How this run was asked for, to print and to record (less ``--json PATH``: an output)."""
+    kept: list[str] = []
+    skip = False
+    for word in argv:
+        if skip:
+            skip = False
+        elif word == "--json":
+            skip = True
+        elif not word.startswith("--json="):
+            kept.append(word)
+    return " ".join(["python -m bench.suite", *kept])
 
 
 def main(argv: Sequence[str] | None = None) -> int:

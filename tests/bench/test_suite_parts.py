@@ -12,7 +12,7 @@ from bench.figures import FIGURES, Outcome, Target, per_client_cost, render_text
 from bench.machine import cpu_model, memory_gib
 from bench.perf_doc import BEGIN, END, rewrite, section
 from bench.results import read_json, write_json
-from bench.suite import SCRIPTS
+from bench.suite import SCRIPTS, command_text
 
 STREAMING = {
     "server_cpu_cores_0_clients": 0.40,
@@ -97,6 +97,11 @@ def test_targets() -> None:
 def test_the_machine_from_proc_texts() -> None:
     cpuinfo = "processor\t: 0\nmodel name\t: AMD  EPYC 7B13\nflags\t: fpu\n"
     assert cpu_model(cpuinfo) == "AMD EPYC 7B13"
+    first = "processor\t: 0\ncpu family\t: 25\nmodel\t\t: 17\nmodel name\t: AMD EPYC\n"
+    second = "processor\t: 1\ncpu family\t: 6\nmodel\t\t: 1\nmodel name\t: Other\n"
+    assert cpu_model(first + "cpu MHz\t\t: 2596.134\n\n" + second) == (
+        "AMD EPYC (family 25, model 17, 2.6 GHz)"
+    )
     assert cpu_model("processor: 0\n") == "unknown CPU"
     assert memory_gib("MemTotal:       24576000 kB\nMemFree: 1 kB\n") == pytest.approx(23.4375)
     assert memory_gib("") is None
@@ -116,3 +121,10 @@ def test_the_docs_section_is_replaced_and_the_prose_kept(tmp_path: Path) -> None
     doc.write_text(text + "\nProse after.\n")
     rewrite(doc, first)
     assert doc.read_text().endswith(END + "\n\nProse after.\n")
+
+
+def test_the_recorded_command_leaves_out_where_the_json_went() -> None:
+    assert command_text(["--quick", "--json", "/tmp/x.json", "--write-docs"]) == (
+        "python -m bench.suite --quick --write-docs"
+    )
+    assert command_text(["--json=/tmp/x.json"]) == "python -m bench.suite"
