@@ -26,13 +26,16 @@ class Machine:
     system: str
     python: str
     mujoco: str
+    load_1min: float | None = None
+    """The 1-minute load average when the run started (others' work on the machine)."""
 
     def describe(self) -> str:
         """One line: ``Intel Xeon …, 2 cores, 23.5 GiB memory, Linux 6.1; Python 3.11.7, …``."""
         memory = f"{self.memory_gib:.1f} GiB memory" if self.memory_gib else "memory unknown"
+        load = "" if self.load_1min is None else f"; load average {self.load_1min:.1f} at the start"
         return (
             f"{self.cpu_model}, {self.cores} cores, {memory}, {self.system}; "
-            f"Python {self.python}, MuJoCo {self.mujoco}"
+            f"Python {self.python}, MuJoCo {self.mujoco}{load}"
         )
 
 
@@ -84,8 +87,16 @@ def _version(dist: str) -> str:
         return "not installed"
 
 
-def this_machine() -> Machine:
-    """The machine this process runs on."""
+def load_average() -> float | None:
+    """The 1-minute load average (None where the OS has none)."""
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return None
+
+
+def this_machine(load_1min: float | None = None) -> Machine:
+    """The machine this process runs on (``load_1min``: as measured when the run started)."""
     return Machine(
         cpu_model=cpu_model(_read("/proc/cpuinfo")),
         cores=os.cpu_count() or 1,
@@ -93,4 +104,5 @@ def this_machine() -> Machine:
         system=f"{platform.system()} {platform.release()}",
         python=platform.python_version(),
         mujoco=_version("mujoco"),
+        load_1min=load_1min,
     )

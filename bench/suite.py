@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Final
 
 from .figures import Outcome, Row, render_markdown, render_text, rows_of
-from .machine import this_machine
+from .machine import load_average, this_machine
 from .perf_doc import rewrite, section
 from .results import read_json
 
@@ -123,13 +123,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     seconds: dict[str, float] = {}
     when = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    load_at_start = load_average()
     with tempfile.TemporaryDirectory(prefix="rovertwin-bench-suite-") as folder:
         for script in scripts:
             outcomes[script.name], seconds[script.name] = run_script(
                 script, args.quick, Path(folder)
             )
     rows = rows_of(outcomes)
-    machine = this_machine()
+    machine = this_machine(load_at_start)
     command = command_text(args_list)
     print(f"\n{command}\n{when}; {machine.describe()}\n")
     print(render_text(rows))

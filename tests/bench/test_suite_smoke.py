@@ -31,7 +31,9 @@ def test_the_suite_runs_a_script_and_prints_one_table(tmp_path: Path) -> None:
     doc = json.loads(out.read_text())
     assert set(doc) == {"when", "command", "machine", "rows", "scripts"}
     assert doc["command"].startswith("python -m bench.suite --quick --only pickup")
-    assert {"cpu_model", "cores", "memory_gib", "python", "mujoco"} <= set(doc["machine"])
+    assert {"cpu_model", "cores", "memory_gib", "python", "mujoco", "load_1min"} <= set(
+        doc["machine"]
+    )
     assert [r["label"] for r in doc["rows"]] == [f.label for f in FIGURES]
     pickup = doc["scripts"]["pickup"]
     assert pickup["status"] == "ok"
