@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import anyio.to_thread
@@ -18,6 +17,7 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
+from server.data_dir import data_dir
 from server.run_store import RunStore, RunStoreError
 from server.scenario import load_scenario
 from server.settings import ENV_NAMES, Settings, SettingsError
@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 API_VERSION = "0.1.0"
 
-WEB_DIR = Path(__file__).resolve().parents[2] / "web"
+WEB_DIR = data_dir() / "web"
 """The operator console's static files, served at ``/``."""
 
 _TAGS = [
