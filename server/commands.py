@@ -52,6 +52,34 @@ class StartPickup:
     """Run the arm sequence now, from where the rover stands (it must be stopped)."""
 
 
+@dataclass(frozen=True)
+class SetTeleop:
+    """Drive by hand: chassis speed [m/s] (bounded by the caller) and curvature [1/m]
+    (> 0 turns left), valid for ``server.teleop.DEADMAN_S`` of sim time."""
+
+    speed_mps: float
+    curvature_per_m: float
+
+
+@dataclass(frozen=True)
+class ClearFaults:
+    """Clear the latched faults (the rover stays held until a new command moves it)."""
+
+
+FAULT_KINDS = ("force", "nan_control", "block_loop", "lock_wheels", "controller_exception")
+"""Faults a test can inject (``InjectFault.kind``)."""
+
+
+@dataclass(frozen=True)
+class InjectFault:
+    """A fault injected for real on the simulation thread (tests only): a huge force on the
+    chassis, NaN controls, the loop blocked for ``duration_s`` [s], locked wheels, or an
+    exception in the controllers."""
+
+    kind: str
+    duration_s: float = 1.0
+
+
 Command = (
     SetPath
     | SetSpeed
@@ -61,4 +89,7 @@ Command = (
     | StopMission
     | ResetMission
     | StartPickup
+    | SetTeleop
+    | ClearFaults
+    | InjectFault
 )

@@ -12,6 +12,7 @@ class Mode(StrEnum):
 
     IDLE = "idle"
     DRIVING = "driving"
+    TELEOP = "teleop"
     PAUSED = "paused"
     ARM = "arm"
     DONE = "done"

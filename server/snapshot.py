@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from server.faults import Fault
 from server.mission_modes import Mode
 from server.telemetry import FrameLayout
 
@@ -27,9 +28,16 @@ class Snapshot:
     path: NDArray[np.float64]
     path_version: int
     speed_set_mps: float
-    faults: tuple[str, ...] = ()
+    faults: tuple[Fault, ...] = ()
+    """The latched faults (the rover is held while any is)."""
     warnings: Mapping[str, int] = field(default_factory=dict)
     failure_reason: str | None = None
+    speed_limit_mps: float = float("inf")
+    """The safety gate's speed limit at this step [m/s] (lowered near the terrain edge)."""
+    edge_distance_m: float = float("inf")
+    """The footprint's distance to the terrain edge [m] (inf: beyond the geofence's reach)."""
+    held: bool = False
+    """The safety gate holds the rover (a fault is latched, or the teleop deadman expired)."""
 
     def __getitem__(self, name: str) -> float:
         return float(self.frame[self.layout.index[name]])

@@ -134,6 +134,32 @@ class Position(ResponseModel):
     z: Number
 
 
+class FaultBody(ResponseModel):
+    """A latched fault: the rover is held until `POST /api/faults/clear`."""
+
+    code: str = Field(description="`sim_diverged` or `controller_error`.")
+    message: str
+    sim_time_s: Number = Field(description="When it was latched [s of sim time].")
+    details: dict[str, str | int | float | bool | None] = Field(
+        description="Particulars: for `sim_diverged` MuJoCo's warnings (`bad_qacc_count`, "
+        "`bad_qacc_index` = the DOF…), `time_went_backwards`, `restored_time_s`."
+    )
+
+
+class Safety(ResponseModel):
+    """What the safety gate does this step."""
+
+    held: bool = Field(description="The rover is held (a fault is latched, or teleop expired).")
+    speed_limit_mps: Number = Field(
+        description="Speed limit [m/s]: the scenario's maximum, lowered within 3 m of the "
+        "terrain edge to 0 at 1.2 m."
+    )
+    edge_distance_m: Number = Field(
+        description="The footprint's distance to the terrain edge [m]; null when farther than "
+        "the geofence reaches."
+    )
+
+
 class State(ResponseModel):
     """The twin's latest published state."""
 
@@ -149,8 +175,12 @@ class State(ResponseModel):
     arm_mode: str = Field(description="The arm scheduler's mode (off, home, … done, failed).")
     grasp: str = Field(description="Where the sample is held: free, gripped, stored.")
     sample: Position = Field(description="The sample's centre in the world [m].")
-    faults: list[str]
-    failure_reason: str | None
+    faults: list[FaultBody] = Field(description="Latched faults (empty when healthy).")
+    failure_reason: str | None = Field(
+        description="Why the mission failed: `code: sentence` (`failed_to_make_progress: …`, "
+        "`timeout: …`, `sim_diverged: …` during an arm phase)."
+    )
+    safety: Safety
     path_version: int = Field(description="Grows by one every time the path is replaced.")
     warnings: dict[str, int] = Field(description="MuJoCo warnings so far (name → count).")
 

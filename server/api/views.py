@@ -17,8 +17,10 @@ from server.telemetry import ARM_JOINTS, MISSION_COLUMNS, PHASES
 from .models import (
     ArmJoints,
     Corners,
+    FaultBody,
     Pose,
     Position,
+    Safety,
     Speeds,
     State,
     Steering,
@@ -98,8 +100,21 @@ def state_of(snap: Snapshot) -> State:
         arm_mode=code_name(ARM_MODES, snap["arm_mode"]),
         grasp=code_name(GRASP_STATES, snap["grasp"]),
         sample=Position(x=col("sample_x"), y=col("sample_y"), z=col("sample_z")),
-        faults=list(snap.faults),
+        faults=[
+            FaultBody(
+                code=f.code,
+                message=f.message,
+                sim_time_s=finite(f.sim_time_s),
+                details=json_safe(dict(f.details)),
+            )
+            for f in snap.faults
+        ],
         failure_reason=snap.failure_reason,
+        safety=Safety(
+            held=snap.held,
+            speed_limit_mps=finite(snap.speed_limit_mps),
+            edge_distance_m=finite(snap.edge_distance_m),
+        ),
         path_version=snap.path_version,
         warnings=dict(snap.warnings),
     )

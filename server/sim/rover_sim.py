@@ -15,10 +15,12 @@ from numpy.typing import NDArray
 
 from server.sim import grasp, names
 from server.sim.arm_model import ArmGeometry
+from server.sim.rotations import quat_to_rpy, rpy_to_quat
 from server.sim.rover_config import PhysicsConfig, RoverDynamics, RoverGeometry
 from server.sim.rover_ids import RoverIds
 from server.sim.rover_model import COLLIDE_TERRAIN_TYPE
 from server.sim.sample_model import SampleConfig
+from server.sim.sim_guard import Divergence, StateRing, bad_warning_counts, divergence, step_checked
 from server.sim.terrain import HeightGrid
 from server.sim.world import build_world_spec
 
@@ -77,27 +79,6 @@ def _distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
     return math.sqrt(dx * dx + dy * dy + dz * dz)
 
 
-def quat_to_rpy(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
-    """Roll, pitch, yaw [rad] (z-y-x Tait–Bryan) of a unit quaternion (w-x-y-z)."""
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """Unit quaternion (w-x-y-z) of z-y-x Tait–Bryan angles [rad]."""
-    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
-    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
-    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
-    return (
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    )
-
-
 class ArmReading(NamedTuple):
     """The arm's encoders and the camera, in the arm-base frame unless noted (copies)."""
 
@@ -141,12 +122,16 @@ class RoverSim:
         self.data = mujoco.MjData(self.model)
         self.ids = RoverIds.resolve(self.model)
         self._nominal_damping = self.model.dof_damping.copy()
+        self._nominal_range = self.model.jnt_range.copy()
+        self._nominal_limited = self.model.jnt_limited.copy()
         self._warnings_seen = np.zeros(len(WARNING_NAMES), dtype=np.int64)
         self._warnings_total = 0
         self._periods = 0
         self._cache_views()
         self.arm_home_q = np.zeros(len(self.ids.arm_qpos))
         """Arm joint angles at placement [rad] (the stowed pose, set by the twin)."""
+        self.states = StateRing(self.model, self.data)
+        """The last good states (saved by the twin after each good period)."""
 
     def _cache_views(self) -> None:
         """Numpy views of the MjData/MjModel arrays the hot path reads, fetched once.
@@ -233,6 +218,8 @@ class RoverSim:
             mujoco.mj_step(m, d, nstep=chunk)
         d.qfrc_applied[arm] = 0.0
         m.dof_damping[:] = self._nominal_damping
+        m.jnt_range[:] = self._nominal_range  # undoes an injected wheel lock
+        m.jnt_limited[:] = self._nominal_limited
         d.time = 0.0
         grasp.engage_weld(m, d, self.ids.ground_weld)
         self._cull_upper_grousers()
@@ -240,6 +227,8 @@ class RoverSim:
         d.qvel[self.ids.arm_dof] = 0.0
         self._warnings_seen[:] = d.warning.number
         self._warnings_total = int(self._warnings_seen.sum())
+        self.states.clear()
+        self.states.save()
 
     # -- the control interface -------------------------------------------------------------
     def sense(self) -> RoverSense:
@@ -314,12 +303,22 @@ class RoverSim:
         ]
         return limits
 
-    def advance(self) -> None:
-        """Step the physics through one control period."""
+    def advance(self) -> Divergence | None:
+        """Step the physics through one control period, one physics step at a time: None, or
+        why a step diverged (``sim_guard.divergence``; the stepping stopped there)."""
         self._periods += 1
         if self._periods % GROUSER_CULL_EVERY == 0:
             self._cull_upper_grousers()
-        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        d = self.data
+        bad, t = bad_warning_counts(d), d.time
+        steps = step_checked(self.model, d, self.substeps)
+        return divergence(d, bad, t, steps, self.substeps)
+
+    def restore_good(self) -> float | None:
+        """Restore the newest good state, at rest (``StateRing.restore``): its time [s]."""
+        t = self.states.restore()
+        self._cull_upper_grousers()
+        return t
 
     def _cull_upper_grousers(self) -> None:
         """Let only the grousers below their wheel's axle collide during the next period.
@@ -390,7 +389,8 @@ class RoverSim:
         self._warnings_total = int(now.sum())
         diff = now - self._warnings_seen
         self._warnings_seen[:] = now
-        return {WARNING_NAMES[i]: int(diff[i]) for i in np.flatnonzero(diff)}
+        # MuJoCo's reset after a divergence may have cleared counters: count only rises.
+        return {WARNING_NAMES[i]: int(diff[i]) for i in np.flatnonzero(diff > 0)}
 
     @property
     def time(self) -> float:
