@@ -95,10 +95,16 @@ PathFile = str | os.PathLike[str] | tuple[str, bytes | IO[bytes]]
 class RovertwinClient:
     """The rovertwin API at ``base_url``; use it as a context manager (or call ``close``)."""
 
-    def __init__(self, base_url: str = DEFAULT_URL, timeout_s: float = 10.0) -> None:
+    def __init__(
+        self, base_url: str = DEFAULT_URL, timeout_s: float = 10.0, token: str | None = None
+    ) -> None:
+        """``token``: the server's ``ROVERTWIN_TOKEN``, sent with every request (writes need
+        it when the server has one; default: the ``ROVERTWIN_TOKEN`` environment variable)."""
         self.base_url = base_url.rstrip("/")
         self.timeout_s = timeout_s
-        self._http = httpx.Client(base_url=self.base_url, timeout=timeout_s)
+        token = token if token is not None else os.environ.get("ROVERTWIN_TOKEN")
+        headers = {"Authorization": f"Bearer {token}"} if token else None
+        self._http = httpx.Client(base_url=self.base_url, timeout=timeout_s, headers=headers)
 
     # -- plumbing -------------------------------------------------------------------------------
     def close(self) -> None:
@@ -284,6 +290,26 @@ class RovertwinClient:
 
     def _command(self, path: str) -> dict[str, Any]:
         body: dict[str, Any] = self._json("POST", path)
+        return body
+
+    # -- safety ---------------------------------------------------------------------------------
+    def teleop(self, speed_mps: float, curvature_per_m: float = 0.0) -> dict[str, Any]:
+        """``PUT /api/teleop``: drive by hand for the next 0.5 s of sim time (send it again
+        sooner to keep going); 409 ``mission_active`` or ``fault_active``."""
+        payload = {"speed_mps": float(speed_mps), "curvature_per_m": float(curvature_per_m)}
+        body: dict[str, Any] = self._json(
+            "PUT", "/api/teleop", content=_json_body(payload), headers=_JSON
+        )
+        return body
+
+    def clear_faults(self) -> dict[str, Any]:
+        """``POST /api/faults/clear``: clear the latched faults (``state()["faults"]``)."""
+        return self._command("/api/faults/clear")
+
+    def command(self, command_id: int) -> dict[str, Any]:
+        """``GET /api/commands/{id}``: ``{"id", "command", "status", "code", "message",
+        "sim_time_s"}`` (404 ``unknown_command`` once forgotten)."""
+        body: dict[str, Any] = self._json("GET", f"/api/commands/{int(command_id)}")
         return body
 
     def mission_metrics(self) -> dict[str, Any]:

@@ -13,15 +13,19 @@ from contextlib import asynccontextmanager
 
 import anyio.to_thread
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 
 from server.run_store import RunStore, RunStoreError
 from server.scenario import load_scenario
 from server.settings import ENV_NAMES, Settings, SettingsError
 
-from . import mission, path, runs, scenarios, state, telemetry
+from . import inject, mission, path, runs, safety, scenarios, state, telemetry
+from .auth import WriteAuthMiddleware
 from .errors import install_error_handlers
 from .host import TwinHost
 from .limits import BodyLimitMiddleware
+from .openapi_extras import document_write_guards
+from .rate_limit import WriteRateLimitMiddleware
 
 API_VERSION = "0.1.0"
 
@@ -32,6 +36,7 @@ _TAGS = [
     {"name": "scenarios", "description": "Scenarios that can be loaded."},
     {"name": "telemetry", "description": "Telemetry frames: JSON, CSV and a WebSocket."},
     {"name": "runs", "description": "Stored missions: their telemetry and metrics."},
+    {"name": "safety", "description": "Teleop (with a deadman), faults, the command log."},
 ]
 
 _DESCRIPTION = """\
@@ -41,6 +46,13 @@ Units are SI and radians. Every error is `{"code", "message", "field"}`: `field`
 dotted name of the offending input (`speed_mps`, `waypoints.3`) or null. JSON bodies must be
 sent with `Content-Type: application/json`; NaN and Infinity are refused, and so are unknown
 fields.
+
+Writes (`POST`, `PUT`) answer a `command_id` and a `status` (refusals: the `Command-Id`
+header); `GET /api/commands/{id}` tells how each ended. When the server has a token
+(`ROVERTWIN_TOKEN`), every write needs `Authorization: Bearer <token>` (else 401); reads and
+the WebSocket are open. Writes are rate-limited per client address (429 with
+`Retry-After`). A latched fault (`state.faults`) holds the rover and refuses motion with 409
+`fault_active` until `POST /api/faults/clear`.
 
 Live telemetry: the WebSocket `/api/telemetry/ws?fields=t,x,y` sends the latest frame as a
 JSON object (`seq` and the chosen columns, as the rows of `GET /api/telemetry`) at the
@@ -96,7 +108,23 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.settings = settings
     app.state.host = host
     install_error_handlers(app)
+    # Outermost last: CORS → rate limit → token → body size → the routes.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
-    for module in (state, mission, path, scenarios, telemetry, runs):
+    app.add_middleware(WriteAuthMiddleware, settings=settings)
+    app.add_middleware(
+        WriteRateLimitMiddleware, rate_per_s=settings.write_rate_per_s, burst=settings.write_burst
+    )
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=list(settings.cors_origins),
+            allow_methods=["GET", "POST", "PUT", "DELETE"],
+            allow_headers=["Authorization", "Content-Type"],
+            expose_headers=["Command-Id", "Retry-After"],
+        )
+    for module in (state, mission, path, scenarios, telemetry, runs, safety):
         app.include_router(module.router)
+    if settings.fault_injection:
+        app.include_router(inject.router)
+    document_write_guards(app)
     return app

@@ -27,10 +27,12 @@ log = logging.getLogger("rovertwin.api")
 
 _HTTP_CODES: Final[Mapping[int, str]] = {
     400: "bad_request",
+    401: "unauthorized",
     404: "not_found",
     405: "method_not_allowed",
     413: "body_too_large",
     415: "unsupported_media_type",
+    429: "rate_limited",
 }
 
 _VALIDATION_CODES: Final[Mapping[str, str]] = {
@@ -58,12 +60,20 @@ class ErrorBody(BaseModel):
 class ApiError(Exception):
     """An error to answer as ``ErrorBody`` with ``status``."""
 
-    def __init__(self, status_code: int, code: str, message: str, field: str | None = None):
+    def __init__(
+        self,
+        status_code: int,
+        code: str,
+        message: str,
+        field: str | None = None,
+        headers: Mapping[str, str] | None = None,
+    ):
         super().__init__(message)
         self.status_code = status_code
         self.code = code
         self.message = message
         self.field = field
+        self.headers = dict(headers or {})
 
 
 def error_response(
@@ -139,7 +149,9 @@ def validation_body(errors: Sequence[Any]) -> ErrorBody:
 
 async def _api_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, ApiError)
-    return error_response(exc.status_code, exc.code, exc.message, exc.field)
+    response = error_response(exc.status_code, exc.code, exc.message, exc.field)
+    response.headers.update(exc.headers)
+    return response
 
 
 async def _sim_unavailable(request: Request, exc: Exception) -> Response:

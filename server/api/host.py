@@ -16,6 +16,7 @@ are done on the run writer's thread (``server.api.runs``), never on the simulati
 
 from __future__ import annotations
 
+import contextlib
 import queue
 import threading
 import time
@@ -29,26 +30,40 @@ import numpy as np
 from numpy.typing import NDArray
 
 from server.command_ticket import CommandResult
-from server.commands import Command, ResetMission
-from server.mission_modes import Mode
-from server.report.mission_facts import MissionFacts
+from server.commands import Command, ResetMission, StopMission
 from server.runner import RealTimeRunner
 from server.scenario import Scenario
 from server.snapshot import Snapshot
 from server.twin import Twin
 
+from .command_log import CommandLog
 from .ring import TELEMETRY_RING_ROWS, TelemetryRing
+from .run_events import (
+    END_STATUS,
+    MissionRecord,
+    MissionTracker,
+    RunEnded,
+    RunEvent,
+    RunHandle,
+    RunRows,
+    RunSink,
+    RunStarted,
+)
+
+__all__ = ["Applied", "MissionRecord", "RunEvent", "Session", "SimUnavailableError", "TwinHost"]
 
 T = TypeVar("T")
 
 COMMAND_TIMEOUT_S = 3.0
 """How long a request waits for the simulation thread to apply its command [s]."""
 
-STALL_S = 0.5
+STALL_S = 0.3
 """A loop that has not stepped for this long [s] is reported unhealthy (at time scales where
-a step is due at least every 0.25 s)."""
+a step is due at least every 0.15 s): with a health probe every 0.1 s, a stall shows within
+the 0.5 s the watchdog promises."""
 
-ACTIVE_MODES = (Mode.DRIVING, Mode.PAUSED, Mode.ARM)
+STOP_ON_SHUTDOWN_S = 2.0
+"""How long shutdown waits for the simulation thread to stop the rover [s]."""
 
 RUN_FLUSH_S = 1.0
 """How often [s, wall clock] a running mission's new telemetry rows go to the run store."""
@@ -68,99 +83,6 @@ class Applied:
     snapshot: Snapshot
 
 
-@dataclass(frozen=True)
-class MissionRecord(MissionFacts):
-    """The current mission's telemetry and facts, copied on the simulation thread."""
-
-    started: bool
-    """A mission was started since the last reset (else ``columns`` is the whole log)."""
-
-
-@dataclass(eq=False)
-class RunHandle:
-    """One mission being stored: made on the simulation thread, its id set by the writer."""
-
-    scenario: str
-    run_id: int | None = None
-    broken: bool = False
-    """The run could not be started in the store: its later events are dropped."""
-
-
-@dataclass(frozen=True)
-class RunStarted:
-    """A mission started: store a new run."""
-
-    handle: RunHandle
-    meta: dict[str, object]
-
-
-@dataclass(frozen=True)
-class RunRows:
-    """The mission's next telemetry rows (shape (k, len(MISSION_COLUMNS)), a private copy)."""
-
-    handle: RunHandle
-    rows: NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class RunEnded:
-    """The mission ended with ``status``; its metrics come from ``record``."""
-
-    handle: RunHandle
-    status: str
-    record: MissionRecord
-    goal_radius_m: float
-
-
-RunEvent = RunStarted | RunRows | RunEnded
-RunSink = Callable[[RunEvent], None]
-"""Where the simulation thread sends run events; it must not block (a queue's put)."""
-
-_END_STATUS = {Mode.DONE: "done", Mode.FAILED: "failed"}
-"""The stored status of a mission that ended in this mode (any other end: "stopped")."""
-
-
-class _MissionTracker:
-    """Where the current mission is in ``Twin.log``, and its wall time (sim thread only).
-
-    A mission runs from the step that made the mode active (driving, paused, arm) to the
-    step that ended it (done, failed, or idle after a stop) included, as a headless run's log.
-    """
-
-    def __init__(self) -> None:
-        self.start_row: int | None = None
-        self.end_row: int | None = None
-        self.wall_start = 0.0
-        self.wall_end: float | None = None
-        self.missions = 0
-        """Missions started so far (tells one mission from the next)."""
-        self._mode = Mode.IDLE
-        self._rows = 0
-        self._t = -1.0
-
-    def observe(self, twin: Twin, snap: Snapshot) -> None:
-        rows = len(twin.log)
-        if rows < self._rows or snap.t < self._t:  # ResetMission cleared the log
-            self.start_row = None
-        was_active = self._mode in ACTIVE_MODES
-        active = snap.mode in ACTIVE_MODES
-        if active and not was_active:
-            self.start_row, self.end_row = max(rows - 1, 0), None
-            self.wall_start = time.monotonic()
-            self.wall_end = None
-            self.missions += 1
-        elif was_active and not active:
-            self.end_row = rows
-            self.wall_end = time.monotonic()
-        self._mode, self._rows, self._t = snap.mode, rows, snap.t
-
-    def wall_time_s(self) -> float:
-        if self.start_row is None:
-            return 0.0
-        end = self.wall_end if self.wall_end is not None else time.monotonic()
-        return end - self.wall_start
-
-
 class Session:
     """One twin for one scenario, stepped in real time by its runner."""
 
@@ -170,13 +92,16 @@ class Session:
         time_scale: float,
         ring_rows: int = TELEMETRY_RING_ROWS,
         sink: RunSink | None = None,
+        commands: CommandLog | None = None,
     ) -> None:
         self.scenario = scenario
+        self.commands = commands or CommandLog()
+        """Every command submitted through ``apply``, by id."""
         self.twin = Twin(scenario)
         self.ring = TelemetryRing(len(self.twin.layout), ring_rows)
         snap = self.twin.snapshot
         self.ring.push(snap.seq, snap.frame)
-        self._mission = _MissionTracker()
+        self._mission = MissionTracker()
         self._calls: queue.SimpleQueue[tuple[Callable[[Twin], Any], Future[Any]]] = (
             queue.SimpleQueue()
         )
@@ -224,7 +149,7 @@ class Session:
             return
         if m.end_row is not None:
             self._copy_rows(twin, m.end_row)
-            self._end_run(twin, _END_STATUS.get(twin.mode, "stopped"))
+            self._end_run(twin, END_STATUS.get(twin.mode, "stopped"))
         elif time.monotonic() - self._run_flushed_at >= RUN_FLUSH_S:
             self._copy_rows(twin, rows)
             self._flush_run()
@@ -277,7 +202,10 @@ class Session:
         self.runner.start()
 
     def stop(self) -> None:
-        """Stop the loop; a mission still running is stored as "stopped"."""
+        """Stop the rover, then the loop; a mission still running is stored as "stopped"."""
+        if self.runner.running and self.runner.error is None:
+            with contextlib.suppress(SimUnavailableError):  # a stalled loop: stop it anyway
+                self.apply(StopMission(), STOP_ON_SHUTDOWN_S)  # refused when idle: fine
         self.runner.stop()
         if self._sink is not None and not self.runner.running:  # the twin is ours now
             self._end_run_now(self.twin)
@@ -312,25 +240,42 @@ class Session:
             future.cancel()
             raise SimUnavailableError("the simulation loop did not answer in time") from None
 
-    def apply(self, command: Command, timeout_s: float = COMMAND_TIMEOUT_S) -> Applied:
-        """Submit a command, wait until it was applied and for the snapshot that shows it."""
+    def apply(
+        self, command: Command, timeout_s: float = COMMAND_TIMEOUT_S, *, shown: bool = True
+    ) -> Applied:
+        """Submit a command, wait until it was applied and (``shown``) for the snapshot that
+        shows it. The command log follows it: pending → accepted → applied, or refused."""
         self._require_running()
         deadline = time.monotonic() + timeout_s
         if isinstance(command, ResetMission) and self._sink is not None:
             # The reset clears the log: the stored run ends first, with its rows and metrics.
             self.on_sim_thread(self._end_run_now, timeout_s)
         ticket = self.twin.submit(command)
+        log = self.commands
+        log.add(ticket.id, type(command).__name__)
         result = ticket.wait(max(deadline - time.monotonic(), 0.05))
         if result is None:
-            raise SimUnavailableError("the simulation loop did not apply the command in time")
+            log.update(ticket.id, "timed_out", code="sim_unavailable")
+            raise SimUnavailableError(
+                f"the simulation loop did not apply command {ticket.id} in time"
+            )
         if not result.accepted:
+            snap = self.twin.snapshot
+            log.update(
+                ticket.id, "refused", code=result.code, message=result.message, sim_time_s=snap.t
+            )
+            return Applied(ticket.id, result, snap)
+        log.update(ticket.id, "accepted")
+        if not shown:
             return Applied(ticket.id, result, self.twin.snapshot)
         # The ticket completes at the start of a step; that step's snapshot is the first to
         # show the command, and it is pushed after every frame older than the one seen now.
         seen = self.ring.latest_seq
         if not self.ring.wait_newer(seen, max(deadline - time.monotonic(), 0.05)):
             raise SimUnavailableError("the simulation loop stopped after applying the command")
-        return Applied(ticket.id, result, self.twin.snapshot)
+        snap = self.twin.snapshot
+        log.update(ticket.id, "applied", sim_time_s=snap.t)
+        return Applied(ticket.id, result, snap)
 
     def mission_record(self) -> MissionRecord:
         """The current mission's telemetry and facts (copied on the simulation thread)."""
@@ -372,6 +317,8 @@ class TwinHost:
     def __init__(self, time_scale: float, sink: RunSink | None = None) -> None:
         self.time_scale = time_scale
         self.sink = sink
+        self.commands = CommandLog()
+        """Every write's command, across sessions (``GET /api/commands/{id}``)."""
         """Where the sessions send their missions' run events (set before ``load``)."""
         self._session: Session | None = None
         self._lock = threading.Lock()
@@ -390,7 +337,7 @@ class TwinHost:
         Building comes first: a scenario that cannot be built leaves the old session running.
         """
         with self._lock:
-            new = Session(scenario, self.time_scale, sink=self.sink)
+            new = Session(scenario, self.time_scale, sink=self.sink, commands=self.commands)
             new.start()
             old, self._session = self._session, new
             if old is not None:

@@ -14,23 +14,26 @@ from server.report.mission_facts import mission_metrics
 from .deps import JsonBody, SessionDep
 from .errors import ApiError, responses
 from .host import Session
-from .models import CommandAccepted, SpeedRequest, State
-from .views import json_safe, state_of
+from .models import CommandAccepted, CommandState, SpeedRequest
+from .views import command_state, json_safe, state_of
 
 router = APIRouter(prefix="/api", tags=["mission"])
 
 _COMMAND_RESPONSES = responses(409, 503)
+"""409 codes: `mission_active`, `not_driving`, `not_paused`, `not_active`, `rover_moving`,
+`arm_busy`, `no_sample`, `fault_active` (a latched fault refuses every motion command)."""
 
 
-def run_command(session: Session, command: cmd.Command) -> CommandAccepted:
-    """Apply a command; a refusal is 409 with the twin's code."""
-    applied = session.apply(command)
+def run_command(session: Session, command: cmd.Command, *, shown: bool = True) -> CommandAccepted:
+    """Apply a command; a refusal is 409 with the twin's code (and the ``Command-Id`` header)."""
+    applied = session.apply(command, shown=shown)
     if not applied.result.accepted:
         raise ApiError(
             status.HTTP_409_CONFLICT,
             applied.result.code or "refused",
             applied.result.message or "the twin refused the command",
             None,
+            headers={"Command-Id": str(applied.ticket_id)},
         )
     return CommandAccepted(command_id=applied.ticket_id, state=state_of(applied.snapshot))
 
@@ -73,11 +76,11 @@ def pickup(session: SessionDep) -> CommandAccepted:
 
 @router.put(
     "/speed",
-    response_model=State,
+    response_model=CommandState,
     dependencies=[JsonBody],
     responses=responses(400, 413, 415, 422, 503),
 )
-def put_speed(body: SpeedRequest, session: SessionDep) -> State:
+def put_speed(body: SpeedRequest, session: SessionDep) -> CommandState:
     """Set the cruise speed [m/s], within [0, the scenario's `drive.max_speed_mps`]."""
     v_max = session.scenario.drive.max_speed_mps
     if not 0.0 <= body.speed_mps <= v_max:
@@ -88,7 +91,7 @@ def put_speed(body: SpeedRequest, session: SessionDep) -> State:
             "speed_mps",
         )
     applied = session.apply(cmd.SetSpeed(body.speed_mps))
-    return state_of(applied.snapshot)
+    return command_state(applied.ticket_id, applied.snapshot)
 
 
 @router.get(

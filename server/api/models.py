@@ -53,6 +53,27 @@ class SpeedRequest(RequestModel):
     )
 
 
+class TeleopRequest(RequestModel):
+    """A teleop command: good for 0.5 s of sim time (the deadman), then the rover stops."""
+
+    speed_mps: FiniteFloat = Field(
+        description="Chassis speed [m/s], ± the scenario's `drive.max_speed_mps` (< 0: reverse)."
+    )
+    curvature_per_m: FiniteFloat = Field(
+        default=0.0,
+        description="Curvature 1/R [1/m], > 0 turns left, within ± the rover's tightest turn.",
+    )
+
+
+class InjectRequest(RequestModel):
+    """A fault to inject for real (tests only)."""
+
+    kind: Literal["force", "nan_control", "block_loop", "lock_wheels", "controller_exception"]
+    duration_s: FiniteFloat = Field(
+        default=1.0, gt=0.0, le=5.0, description="How long `block_loop` blocks [s], (0, 5]."
+    )
+
+
 # -- responses ----------------------------------------------------------------------------------
 class Health(ResponseModel):
     """Whether the simulation loop is alive and keeping time."""
@@ -188,9 +209,30 @@ class State(ResponseModel):
 class CommandAccepted(ResponseModel):
     """A command the twin applied, and the state that shows it."""
 
-    command_id: int
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
     status: Literal["accepted"] = "accepted"
     state: State
+
+
+class CommandState(State):
+    """The state that shows a command, with the command's id and status."""
+
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
+    status: Literal["accepted"] = "accepted"
+
+
+class CommandStatus(ResponseModel):
+    """A write's command and how it ended."""
+
+    id: int
+    command: str = Field(description="What was asked: `StartMission`, `SetTeleop`, …")
+    status: Literal["pending", "accepted", "applied", "refused", "timed_out"] = Field(
+        description="`pending` (queued), `accepted` (the simulation applied it), `applied` (a "
+        "published state shows it), `refused` (see `code`), `timed_out` (the loop stalled)."
+    )
+    code: str | None = Field(description="Why it was refused (`fault_active`, `rover_moving`…).")
+    message: str | None
+    sim_time_s: Number = Field(description="Sim time of the state that showed or refused it [s].")
 
 
 class PathBody(ResponseModel):
@@ -220,6 +262,8 @@ class ScenarioLoaded(ResponseModel):
 
     scenario: str
     state: State
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
+    status: Literal["accepted"] = "accepted"
 
 
 class TelemetryPage(ResponseModel):

@@ -21,8 +21,8 @@ from server.report.metrics import path_length
 from .deps import JsonBody, SessionDep, SettingsDep
 from .errors import ApiError, path_error, responses
 from .host import Session
-from .models import PathBody, PathRequest, State
-from .views import state_of
+from .models import CommandState, PathBody, PathRequest
+from .views import command_state
 
 router = APIRouter(prefix="/api", tags=["path"])
 
@@ -31,14 +31,14 @@ _STRUCT_NAME: Final = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,62}")
 _SHOWN_NAME_CHARS: Final = 60
 
 
-def replace_path(session: Session, waypoints: NDArray[np.float64]) -> State:
+def replace_path(session: Session, waypoints: NDArray[np.float64]) -> CommandState:
     """Check validated waypoints against the terrain, then replace the path (one command)."""
     try:
         check_on_terrain(waypoints, session.twin.grid)
     except PathError as err:
         raise path_error(err, "off_terrain") from None
     applied = session.apply(cmd.SetPath(waypoints))
-    return state_of(applied.snapshot)
+    return command_state(applied.ticket_id, applied.snapshot)
 
 
 @router.get("/path", response_model=PathBody, responses=responses(503))
@@ -54,11 +54,11 @@ def get_path(session: SessionDep) -> PathBody:
 
 @router.put(
     "/path",
-    response_model=State,
+    response_model=CommandState,
     dependencies=[JsonBody],
     responses=responses(400, 413, 415, 422, 503),
 )
-def put_path(body: PathRequest, session: SessionDep) -> State:
+def put_path(body: PathRequest, session: SessionDep) -> CommandState:
     """Replace the desired path; answers the state with the new `path_version`.
 
     Refused with 422 (and nothing changes): fewer than 2 or more than 10000 waypoints,
@@ -91,7 +91,7 @@ def _suffix(filename: str | None) -> str:
     return suffix
 
 
-@router.post("/path/file", response_model=State, responses=responses(400, 413, 422, 503))
+@router.post("/path/file", response_model=CommandState, responses=responses(400, 413, 422, 503))
 def upload_path(
     session: SessionDep,
     settings: SettingsDep,
@@ -100,7 +100,7 @@ def upload_path(
         str | None,
         Form(description="For a .mat file: the struct or matrix variable holding the path."),
     ] = None,
-) -> State:
+) -> CommandState:
     """Replace the desired path from an uploaded file (the same formats as `rovertwin run`).
 
     The file type follows the file name's suffix. The whole request may be at most the

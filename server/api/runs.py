@@ -24,8 +24,8 @@ from server.run_store import RunNotFound, RunStore
 from server.telemetry import MISSION_COLUMNS
 
 from .errors import ApiError, responses
-from .host import RunEnded, RunEvent, RunRows, RunStarted
 from .models import RunList, RunSummary
+from .run_events import RunEnded, RunEvent, RunRows, RunStarted
 from .views import json_safe
 
 log = logging.getLogger("rovertwin.api")

@@ -10,6 +10,7 @@ from server.path_files import PathError
 from server.scenario import ScenarioError, load_scenario, scenario_names
 from server.sim.terrain import TerrainError
 
+from .command_log import new_command_id
 from .deps import HostDep, SessionDep
 from .errors import ApiError, responses
 from .models import ScenarioInfo, ScenarioList, ScenarioLoaded
@@ -42,10 +43,17 @@ def load(name: str, host: HostDep) -> ScenarioLoaded:
         raise ApiError(
             status.HTTP_404_NOT_FOUND, "unknown_scenario", "no scenario of that name", "name"
         )
+    command_id = new_command_id()
+    host.commands.add(command_id, "LoadScenario")
     try:
         session = host.load(load_scenario(name))
     except (ScenarioError, PathError, TerrainError, ArmPlanError) as err:
+        host.commands.update(command_id, "refused", code="invalid_scenario", message=str(err))
         raise ApiError(
             status.HTTP_422_UNPROCESSABLE_CONTENT, "invalid_scenario", str(err), "name"
         ) from None
-    return ScenarioLoaded(scenario=session.scenario.name, state=state_of(session.twin.snapshot))
+    snap = session.twin.snapshot
+    host.commands.update(command_id, "applied", sim_time_s=snap.t)
+    return ScenarioLoaded(
+        scenario=session.scenario.name, state=state_of(snap), command_id=command_id
+    )

@@ -16,6 +16,7 @@ from server.telemetry import ARM_JOINTS, MISSION_COLUMNS, PHASES
 
 from .models import (
     ArmJoints,
+    CommandState,
     Corners,
     FaultBody,
     Pose,
@@ -118,6 +119,11 @@ def state_of(snap: Snapshot) -> State:
         path_version=snap.path_version,
         warnings=dict(snap.warnings),
     )
+
+
+def command_state(command_id: int, snap: Snapshot) -> CommandState:
+    """The state body of a snapshot that shows command ``command_id``."""
+    return CommandState(**dict(state_of(snap)), command_id=command_id)
 
 
 def telemetry_rows(

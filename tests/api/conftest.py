@@ -53,13 +53,16 @@ def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def settings(tiny_scenario: Path, tmp_path_factory: pytest.TempPathFactory) -> Settings:
-    """The tiny scenario, fast-forwarded, with its run database in a temporary folder."""
+    """The tiny scenario, fast-forwarded, with its run database in a temporary folder; the
+    write rate limit raised well above what the tests send (they fire writes back to back)."""
     db = tmp_path_factory.mktemp("db") / "runs.db"
     return Settings(
         scenario=str(tiny_scenario),
         time_scale=TIME_SCALE,
         telemetry_ws_hz=50.0,
         db_path=str(db),
+        write_rate_per_s=10000.0,
+        write_burst=100000,
     )
 
 

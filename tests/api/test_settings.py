@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from server.cli import main
-from server.settings import MIB, Settings, SettingsError, load_settings
+from server.settings import ENV_NAMES, MIB, SPECS, Settings, SettingsError, load_settings
+
+TOKEN = "s3cret-token-0123456789"
 
 
 def test_defaults() -> None:
@@ -24,9 +28,11 @@ def test_environment_then_flags() -> None:
         "ROVERTWIN_TELEMETRY_WS_HZ": "20",
         "ROVERTWIN_DB": "/data/twin.db",
         "ROVERTWIN_MAX_BODY_BYTES": "2048",
+        "ROVERTWIN_TOKEN": TOKEN,
         "ROVERTWIN_SOMETHING_ELSE": "ignored",
     }
     s = load_settings(env)
+    assert s.token == TOKEN
     assert (s.host, s.port, s.scenario, s.time_scale) == ("0.0.0.0", 9001, "path2", 2.5)
     assert (s.telemetry_ws_hz, s.db_path, s.max_body_bytes) == (20.0, "/data/twin.db", 2048)
     s = load_settings(env, {"port": "9002", "time_scale": 4.0, "host": None})
@@ -115,3 +121,95 @@ def test_serve_with_a_bad_environment(
     err = capsys.readouterr().err.strip()
     expected = "telemetry_ws_hz: 100 is outside (0, 50] (from ROVERTWIN_TELEMETRY_WS_HZ)"
     assert err == f"rovertwin: error: {expected}"
+
+
+def _in_range(name: str, value: object) -> bool:
+    spec = SPECS[name]
+    if spec.kind == "bool":
+        return isinstance(value, bool)
+    if spec.kind in ("text", "secret"):
+        return value is None or (isinstance(value, str) and spec.lo <= len(value) <= spec.hi)
+    if spec.kind == "origins":
+        assert isinstance(value, tuple)
+        return sum(len(v) + 1 for v in value) <= spec.hi
+    assert isinstance(value, int | float)
+    low_ok = value > spec.lo if spec.open_below else value >= spec.lo
+    return low_ok and value <= spec.hi
+
+
+def test_every_setting_has_a_range_a_variable_and_a_default_inside_it() -> None:
+    defaults = Settings()
+    assert {f.name for f in dataclasses.fields(Settings)} == set(SPECS) == set(ENV_NAMES)
+    for name in SPECS:
+        assert ENV_NAMES[name].startswith("ROVERTWIN_")
+        assert _in_range(name, getattr(defaults, name)), name
+
+
+OUT_OF_RANGE = {
+    "host": "",
+    "port": "65536",
+    "scenario": " ",
+    "time_scale": "0",
+    "telemetry_ws_hz": "50.1",
+    "db_path": "",
+    "max_body_bytes": "1023",
+    "token": "short",
+    "cors_origins": "ftp://example.org",
+    "write_rate_per_s": "0",
+    "write_burst": "0",
+    "fault_injection": "maybe",
+}
+
+
+def test_an_out_of_range_value_of_each_setting_names_it() -> None:
+    assert set(OUT_OF_RANGE) == set(SPECS)
+    for name, text in OUT_OF_RANGE.items():
+        env = ENV_NAMES[name]
+        with pytest.raises(SettingsError) as caught:
+            load_settings({env: text})
+        assert caught.value.name == name
+        assert str(caught.value).startswith(f"{name}: ") and env in str(caught.value)
+
+
+@pytest.mark.parametrize("token", ["", "   ", "0123456789abcdef ghij", "ü" * 20])
+def test_a_bad_token_refuses_to_start_without_showing_it(
+    token: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setenv("ROVERTWIN_TOKEN", token)
+    assert main(["serve"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("rovertwin: error: token: ") and len(err.splitlines()) == 1
+    if token.strip():
+        assert token not in err
+
+
+def test_the_token_is_not_in_the_settings_repr() -> None:
+    assert TOKEN not in repr(Settings(token=TOKEN))
+
+
+@pytest.mark.parametrize("host", ["0.0.0.0", "192.168.1.4", "example.org", "::"])
+def test_without_a_token_only_loopback(
+    host: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.delenv("ROVERTWIN_TOKEN", raising=False)
+    assert main(["serve", "--host", host]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"rovertwin: error: host: {host} is not a loopback address")
+    assert "ROVERTWIN_TOKEN" in err and len(err.splitlines()) == 1
+    for loopback in ("127.0.0.1", "localhost", "::1", "127.0.0.2"):
+        assert load_settings({}, {"host": loopback}).host == loopback
+    assert load_settings({"ROVERTWIN_TOKEN": TOKEN}, {"host": host}).host == host
+
+
+def test_origins_and_switches_parse() -> None:
+    env = {
+        "ROVERTWIN_CORS_ORIGINS": "https://ops.example.org, http://localhost:5173",
+        "ROVERTWIN_FAULT_INJECTION": "1",
+        "ROVERTWIN_WRITE_RATE": "2.5",
+        "ROVERTWIN_WRITE_BURST": "3",
+    }
+    s = load_settings(env)
+    assert s.cors_origins == ("https://ops.example.org", "http://localhost:5173")
+    assert (s.fault_injection, s.write_rate_per_s, s.write_burst) == (True, 2.5, 3)
+    with pytest.raises(ValueError, match="unknown setting"):
+        load_settings({}, {"token": TOKEN})  # never a flag: flags show in process lists

@@ -1,0 +1,114 @@
+"""The stored-run events the simulation thread sends, and the mission tracker behind them.
+
+See ``server.api.host`` for the threading: these objects are made on the simulation thread
+and consumed by the run writer (``server.api.runs``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from server.mission_modes import Mode
+from server.report.mission_facts import MissionFacts
+from server.snapshot import Snapshot
+from server.twin import Twin
+
+ACTIVE_MODES = (Mode.DRIVING, Mode.PAUSED, Mode.ARM)
+
+
+@dataclass(frozen=True)
+class MissionRecord(MissionFacts):
+    """The current mission's telemetry and facts, copied on the simulation thread."""
+
+    started: bool
+    """A mission was started since the last reset (else ``columns`` is the whole log)."""
+
+
+@dataclass(eq=False)
+class RunHandle:
+    """One mission being stored: made on the simulation thread, its id set by the writer."""
+
+    scenario: str
+    run_id: int | None = None
+    broken: bool = False
+    """The run could not be started in the store: its later events are dropped."""
+
+
+@dataclass(frozen=True)
+class RunStarted:
+    """A mission started: store a new run."""
+
+    handle: RunHandle
+    meta: dict[str, object]
+
+
+@dataclass(frozen=True)
+class RunRows:
+    """The mission's next telemetry rows (shape (k, len(MISSION_COLUMNS)), a private copy)."""
+
+    handle: RunHandle
+    rows: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class RunEnded:
+    """The mission ended with ``status``; its metrics come from ``record``."""
+
+    handle: RunHandle
+    status: str
+    record: MissionRecord
+    goal_radius_m: float
+
+
+RunEvent = RunStarted | RunRows | RunEnded
+RunSink = Callable[[RunEvent], None]
+"""Where the simulation thread sends run events; it must not block (a queue's put)."""
+
+END_STATUS = {Mode.DONE: "done", Mode.FAILED: "failed"}
+"""The stored status of a mission that ended in this mode (any other end: "stopped")."""
+
+
+class MissionTracker:
+    """Where the current mission is in ``Twin.log``, and its wall time (sim thread only).
+
+    A mission runs from the step that made the mode active (driving, paused, arm) to the
+    step that ended it (done, failed, or idle after a stop) included, as a headless run's log.
+    """
+
+    def __init__(self) -> None:
+        self.start_row: int | None = None
+        self.end_row: int | None = None
+        self.wall_start = 0.0
+        self.wall_end: float | None = None
+        self.missions = 0
+        """Missions started so far (tells one mission from the next)."""
+        self._mode = Mode.IDLE
+        self._rows = 0
+        self._t = -1.0
+
+    def observe(self, twin: Twin, snap: Snapshot) -> None:
+        rows = len(twin.log)
+        if rows < self._rows or snap.t < self._t:  # ResetMission cleared the log
+            self.start_row = None
+        was_active = self._mode in ACTIVE_MODES
+        active = snap.mode in ACTIVE_MODES
+        if active and not was_active:
+            self.start_row, self.end_row = max(rows - 1, 0), None
+            self.wall_start = time.monotonic()
+            self.wall_end = None
+            self.missions += 1
+        elif was_active and not active:
+            self.end_row = rows
+            self.wall_end = time.monotonic()
+        self._mode, self._rows, self._t = snap.mode, rows, snap.t
+
+    def wall_time_s(self) -> float:
+        if self.start_row is None:
+            return 0.0
+        end = self.wall_end if self.wall_end is not None else time.monotonic()
+        return end - self.wall_start
