@@ -1,7 +1,9 @@
 """Schemathesis against the app's own ``/openapi.json``: every operation, positive and negative.
 
 One app (one twin, its real-time loop running) serves the whole module: the fixture's
-schemathesis ASGI client starts its lifespan and stops it at the end. Every answer must
+schemathesis ASGI client starts its lifespan and stops it at the end. The app has an access
+token and every call carries it; without it, every write is refused 401 (the last test,
+which enumerates the writes from the OpenAPI document, so a new route is covered). Every answer must
 be documented (status code, content type, body schema), no answer may be a server error,
 invalid input must be refused with a 4xx, and no body may hold NaN, Infinity or a traceback.
 Commands answer 409 when the twin's mode refuses them: that is a documented outcome.
@@ -12,6 +14,7 @@ minute on two cores.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections import Counter
 from collections.abc import Iterator
@@ -34,6 +37,8 @@ from schemathesis.specs.openapi.checks import (
 
 from server.api import create_app
 from server.settings import Settings
+from tests.api.conftest import TestClient
+from tests.api.helpers import error_body
 
 MAX_EXAMPLES = 50
 """Most generated examples per operation."""
@@ -49,8 +54,12 @@ COMMANDS = [
     ("POST", "/api/mission/stop"),
     ("POST", "/api/mission/reset"),
     ("POST", "/api/arm/pickup"),
+    ("POST", "/api/faults/clear"),
     ("GET", "/api/mission/metrics"),
 ]
+
+TOKEN = "fuzz-token-0123456789abcdef"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}
 
 
 def no_nan_or_traceback(
@@ -90,7 +99,7 @@ schema = schemathesis.openapi.from_dict(SPEC)
 @pytest.fixture(scope="module")
 def api(settings: Settings) -> Iterator[asgi.ASGIClient]:
     """A client of one app whose twin (and its real-time loop) lives for the whole module."""
-    app = create_app(settings)
+    app = create_app(dataclasses.replace(settings, token=TOKEN))
     # Entering the client starts the app's lifespan: the twin and its loop run from here.
     with asgi.get_client(app) as client:  # type: ignore[arg-type]
         try:
@@ -114,6 +123,7 @@ def test_api_conforms_to_its_schema(api: asgi.ASGIClient, case: schemathesis.Cas
     case.call_and_validate(
         base_url=BASE_URL,
         session=api,
+        headers=AUTH,
         checks=CHECKS,
         additional_checks=[no_nan_or_traceback],
     )
@@ -131,6 +141,7 @@ def test_command_sequences_conform(api: asgi.ASGIClient) -> None:
             response = case.call_and_validate(
                 base_url=BASE_URL,
                 session=api,
+                headers=AUTH,
                 checks=CHECKS,
                 additional_checks=[no_nan_or_traceback],
             )
@@ -145,3 +156,43 @@ def test_command_sequences_conform(api: asgi.ASGIClient) -> None:
     for (_, code), n in seen.items():
         codes[code] += n
     assert codes[200] > 0 and codes[409] > 0, seen
+
+
+WRITES = ("post", "put", "patch", "delete")
+
+
+def test_without_the_token_every_write_is_401(settings: Settings) -> None:
+    """Every write of the OpenAPI document (fault injection included), without the token or
+    with a wrong one: 401 in the error shape, and the twin unchanged."""
+    app = create_app(dataclasses.replace(settings, token=TOKEN, fault_injection=True))
+    with TestClient(app) as client:
+        spec = client.get("/openapi.json").json()
+        writes = [
+            (method, path)
+            for path, operations in spec["paths"].items()
+            for method in operations
+            if method in WRITES
+        ]
+        assert len(writes) >= 13 and ("post", "/api/test/inject") in writes, writes
+        before = client.get("/api/state").json()
+        for method, path in writes:
+            url = path.replace("{name}", "path1").replace("{id}", "1")
+            for headers in (
+                {},
+                {"Authorization": f"Bearer {TOKEN}x"},
+                {"Authorization": f"Bearer {TOKEN[:-1]}"},
+                {"Authorization": TOKEN},
+                {"Authorization": f"Basic {TOKEN}"},
+            ):
+                answer = client.request(method, url, headers=headers, json={"speed_mps": 0.1})
+                body = error_body(answer, 401)
+                assert body["code"] == "unauthorized", (method, path)
+                assert answer.headers["www-authenticate"].startswith("Bearer")
+                assert TOKEN not in answer.text
+        after = client.get("/api/state").json()
+        assert after["mode"] == before["mode"] == "idle"
+        assert after["path_version"] == before["path_version"]
+        assert after["speeds"]["speed_set"] == before["speeds"]["speed_set"]
+        # Reads stay open, and the token opens the writes.
+        assert client.get("/api/health").status_code == 200
+        assert client.post("/api/mission/start", headers=AUTH).status_code == 200
