@@ -13,7 +13,6 @@ from server.telemetry import FrameLayout
 _FREE, _GRIPPED, _STORED = (GRASP_STATES.index(g) for g in ("free", "gripped", "stored"))
 _SCALARS = ("t", "x", "y", "z", "roll", "pitch", "yaw", "v", "yaw_rate")
 _DRIVE = (
-    "v_cmd",
     "alpha",
     "curvature_cmd",
     "cross_track",
@@ -31,6 +30,7 @@ class FrameWriter:
         self._scalars = [ix[n] for n in _SCALARS]
         self._drive = [ix[n] for n in _DRIVE]
         self._phase = ix["phase"]
+        self._v_cmd = ix["v_cmd"]
         self._steer = layout.span("steer_LF", 4)
         self._steer_cmd = layout.span("steer_LF_cmd", 4)
         self._omega = layout.span("omega_LF", 6)
@@ -61,13 +61,13 @@ class FrameWriter:
         q_cmd: NDArray[np.float64],
         arm_mode: int,
     ) -> None:
-        """Fill ``f`` in place (the drive columns keep their last values while not driving)."""
+        """Fill ``f`` in place (the path-following columns keep their last values while not driving)."""
         f[self._scalars] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
         f[self._phase] = phase
+        f[self._v_cmd] = v_cmd
         if drive is not None:
             p = drive.pursuit
             f[self._drive] = (
-                v_cmd,
                 drive.alpha,
                 drive.curvature,
                 p.cross_track_m,

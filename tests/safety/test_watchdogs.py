@@ -1,0 +1,108 @@
+"""Watchdogs on a served twin: a stalled loop shows in /api/health within 0.5 s while reads
+go on; teleop stops the rover once its commands are 0.5 s old; locked wheels end the mission
+with failed_to_make_progress."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+import httpx
+
+from server.progress_watch import MIN_PROGRESS_M, WINDOW_S
+from server.settings import Settings
+from server.teleop import DEADMAN_S
+from tests.api.helpers import strict_json, wait_for
+from tests.safety.conftest import client, live
+
+DT = 0.04
+"""The control period of the scenarios [s]."""
+
+
+def state(http: httpx.Client) -> dict[str, Any]:
+    body: dict[str, Any] = strict_json(http.get("/api/state"))
+    return body
+
+
+def rows(http: httpx.Client, fields: str) -> list[dict[str, Any]]:
+    page = strict_json(http.get("/api/telemetry", params={"fields": fields, "limit": 2000}))
+    found: list[dict[str, Any]] = page["rows"]
+    return found
+
+
+def test_a_blocked_loop_is_unhealthy_within_half_a_second_while_reads_go_on(
+    fault_settings: Settings,
+) -> None:
+    settings = dataclasses.replace(fault_settings, time_scale=1.0)
+    with live(settings) as url, client(url) as http, httpx.Client(base_url=url) as reader:
+        wait_for(lambda: reader.get("/api/health").status_code == 200, timeout_s=10.0)
+        sent = time.monotonic()  # the loop blocks after this
+        blocked = http.post("/api/test/inject", json={"kind": "block_loop", "duration_s": 2.0})
+        assert blocked.status_code == 200, blocked.text
+        unhealthy_after: float | None = None
+        reads: list[int] = []
+        while time.monotonic() - sent < 1.5:
+            health = reader.get("/api/health")
+            if health.status_code == 503 and unhealthy_after is None:
+                unhealthy_after = time.monotonic() - sent
+                assert "has not stepped" in strict_json(health)["reason"]
+            reads.append(reader.get("/api/state").status_code)
+            time.sleep(0.02)
+        assert unhealthy_after is not None and unhealthy_after <= 0.5, unhealthy_after
+        assert reads and set(reads) == {200}
+        # The loop comes back by itself.
+        wait_for(lambda: reader.get("/api/health").status_code == 200, timeout_s=5.0)
+
+
+def test_teleop_stops_the_rover_when_its_commands_expire(fault_settings: Settings) -> None:
+    settings = dataclasses.replace(fault_settings, time_scale=1.0)
+    with live(settings) as url, client(url) as http:
+        command_t: list[float] = []
+        for _ in range(25):  # 10 Hz for 2.5 s
+            answer = http.put("/api/teleop", json={"speed_mps": 0.3, "curvature_per_m": 0.05})
+            assert answer.status_code == 200, answer.text
+            body = strict_json(answer)
+            assert body["status"] == "accepted" and body["state"]["mode"] == "teleop"
+            # The answer's state is the first after the command: it was taken one period before.
+            command_t.append(body["state"]["sim_time_s"] - DT)
+            time.sleep(0.1)
+        assert state(http)["speeds"]["v"] > 0.2
+        idle = wait_for(lambda: (s := state(http))["mode"] == "idle" and s, timeout_s=5.0)
+        last = command_t[-1]
+        wait_for(lambda: state(http)["sim_time_s"] > last + DEADMAN_S + 1.5, timeout_s=5.0)
+        frames = [r for r in rows(http, "t,v,v_cmd") if r["t"] >= command_t[0]]
+        assert frames[0]["t"] <= command_t[0] + DT
+        # While commands came (never 0.5 s apart), the command held; after the last one's
+        # 0.5 s it was zero at once, and the rover stood still within a second.
+        assert max(b - a for a, b in zip(command_t, command_t[1:], strict=False)) < DEADMAN_S
+        live_frames = [r for r in frames if command_t[0] + 1.0 <= r["t"] <= last + DEADMAN_S]
+        assert live_frames and all(r["v_cmd"] > 0.25 for r in live_frames)
+        expired = [r for r in frames if r["t"] >= last + DEADMAN_S + DT + 1e-9]
+        assert expired and all(r["v_cmd"] == 0.0 for r in expired)
+        stopped = [r for r in frames if r["t"] >= last + DEADMAN_S + 1.0]
+        assert stopped and all(abs(r["v"]) < 0.02 for r in stopped)
+        assert abs(idle["speeds"]["v"]) < 0.05
+
+
+def test_locked_wheels_fail_the_mission_for_lack_of_progress(fault_settings: Settings) -> None:
+    with live(fault_settings) as url, client(url) as http:
+        assert http.post("/api/mission/start").status_code == 200
+        wait_for(lambda: state(http)["speeds"]["v"] > 0.2, timeout_s=20.0)
+        locked = http.post("/api/test/inject", json={"kind": "lock_wheels"})
+        assert locked.status_code == 200
+        t_lock = strict_json(locked)["state"]["sim_time_s"]
+        failed = wait_for(lambda: (s := state(http))["mode"] == "failed" and s, timeout_s=30.0)
+        assert failed["failure_reason"].startswith("failed_to_make_progress:")
+        assert failed["faults"] == []
+        t_fail = failed["sim_time_s"]
+        assert t_fail - t_lock <= WINDOW_S + 0.6
+        track = [r for r in rows(http, "t,x,y") if r["t"] <= t_fail]
+        end = track[-1]
+        window = [r for r in track if r["t"] >= end["t"] - WINDOW_S]
+        assert window[0]["t"] <= end["t"] - WINDOW_S + 0.6  # the window was watched whole
+        moved = max(math.hypot(r["x"] - end["x"], r["y"] - end["y"]) for r in window)
+        assert moved < MIN_PROGRESS_M
+        # It had driven before the lock: not a rover that never moved.
+        assert math.hypot(track[0]["x"] - end["x"], track[0]["y"] - end["y"]) > 0.1
