@@ -61,7 +61,7 @@ class FrameWriter:
         q_cmd: NDArray[np.float64],
         arm_mode: int,
     ) -> None:
-        """Fill ``f`` in place (the path-following columns keep their last values while not driving)."""
+        """Fill ``f`` in place (the path-following columns keep their last values otherwise)."""
         f[self._scalars] = (s.t, s.x, s.y, s.z, s.roll, s.pitch, s.yaw, s.v, s.yaw_rate)
         f[self._phase] = phase
         f[self._v_cmd] = v_cmd

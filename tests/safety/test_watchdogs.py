@@ -5,6 +5,7 @@ with failed_to_make_progress."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time
 from typing import Any
@@ -76,7 +77,7 @@ def test_teleop_stops_the_rover_when_its_commands_expire(fault_settings: Setting
         assert frames[0]["t"] <= command_t[0] + DT
         # While commands came (never 0.5 s apart), the command held; after the last one's
         # 0.5 s it was zero at once, and the rover stood still within a second.
-        assert max(b - a for a, b in zip(command_t, command_t[1:], strict=False)) < DEADMAN_S
+        assert max(b - a for a, b in itertools.pairwise(command_t)) < DEADMAN_S
         live_frames = [r for r in frames if command_t[0] + 1.0 <= r["t"] <= last + DEADMAN_S]
         assert live_frames and all(r["v_cmd"] > 0.25 for r in live_frames)
         expired = [r for r in frames if r["t"] >= last + DEADMAN_S + DT + 1e-9]
