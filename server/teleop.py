@@ -22,6 +22,9 @@ DEADMAN_S: Final = 0.5
 """How long one teleop command stays valid [s of simulated time] (the issue's 0.5 s)."""
 ACCEL_MPS2: Final = 0.5
 """Speed ramp toward the commanded speed [m/s²] (the path profile's default rate)."""
+BRAKE_MPS2: Final = 1.0
+"""Speed ramp to a stop once the deadman expired [m/s²]: twice the profile's, and gentle
+enough that the wheel servos hold the rover on a slope without rolling it back."""
 
 
 class Teleop:
@@ -56,12 +59,11 @@ class Teleop:
     def step(self, t: float, v_limit: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Corner angles [rad] and wheel speeds [rad/s] for this step (limited to ``v_limit``
         [m/s]; zero speed once expired). The arrays are this object's buffers."""
-        target = 0.0 if self.expired(t) else self.speed_mps
+        expired = self.expired(t)
+        target = 0.0 if expired else self.speed_mps
         target = max(-v_limit, min(v_limit, target))
-        dv = ACCEL_MPS2 * self.dt
+        dv = (BRAKE_MPS2 if expired else ACCEL_MPS2) * self.dt
         self.v_cmd = max(self.v_cmd - dv, min(self.v_cmd + dv, target))
-        if self.expired(t):
-            self.v_cmd = 0.0  # the deadman brakes at once
         R = math.inf if self.curvature == 0.0 else 1.0 / self.curvature  # noqa: N806
         if not math.isinf(R):
             self._steer[:] = corner_steering_angles(R, self.L, self.d)

@@ -34,10 +34,10 @@ from schemathesis.specs.openapi.checks import (
     response_schema_conformance,
     status_code_conformance,
 )
+from starlette.testclient import TestClient
 
 from server.api import create_app
 from server.settings import Settings
-from tests.api.conftest import TestClient
 from tests.api.helpers import error_body
 
 MAX_EXAMPLES = 50

@@ -75,5 +75,6 @@ def test_a_fault_is_latched_the_rover_held_and_the_mission_goes_on(
         cleared = http.post("/api/faults/clear")
         assert cleared.status_code == 200 and strict_json(cleared)["state"]["faults"] == []
         assert http.post("/api/mission/resume").status_code == 200
-        final = wait_for(lambda: (s := state(http))["mode"] in ("arm", "done") and s, 60.0)
+        wait_for(lambda: state(http)["mode"] in ("arm", "done"), 60.0)
+        final = state(http)
         assert final["faults"] == [] and final["failure_reason"] is None

@@ -14,7 +14,7 @@ import httpx
 
 from server.progress_watch import MIN_PROGRESS_M, WINDOW_S
 from server.settings import Settings
-from server.teleop import DEADMAN_S
+from server.teleop import BRAKE_MPS2, DEADMAN_S
 from tests.api.helpers import strict_json, wait_for
 from tests.safety.conftest import client, live
 
@@ -72,17 +72,20 @@ def test_teleop_stops_the_rover_when_its_commands_expire(fault_settings: Setting
         assert state(http)["speeds"]["v"] > 0.2
         idle = wait_for(lambda: (s := state(http))["mode"] == "idle" and s, timeout_s=5.0)
         last = command_t[-1]
-        wait_for(lambda: state(http)["sim_time_s"] > last + DEADMAN_S + 1.5, timeout_s=5.0)
+        wait_for(lambda: state(http)["sim_time_s"] > last + DEADMAN_S + 2.5, timeout_s=5.0)
         frames = [r for r in rows(http, "t,v,v_cmd") if r["t"] >= command_t[0]]
         assert frames[0]["t"] <= command_t[0] + DT
-        # While commands came (never 0.5 s apart), the command held; after the last one's
-        # 0.5 s it was zero at once, and the rover stood still within a second.
+        # While commands came (never 0.5 s apart), the command held; once the last one was
+        # 0.5 s old the command ramped down (BRAKE_MPS2) to zero and the rover stood still.
         assert max(b - a for a, b in itertools.pairwise(command_t)) < DEADMAN_S
         live_frames = [r for r in frames if command_t[0] + 1.0 <= r["t"] <= last + DEADMAN_S]
         assert live_frames and all(r["v_cmd"] > 0.25 for r in live_frames)
-        expired = [r for r in frames if r["t"] >= last + DEADMAN_S + DT + 1e-9]
-        assert expired and all(r["v_cmd"] == 0.0 for r in expired)
-        stopped = [r for r in frames if r["t"] >= last + DEADMAN_S + 1.0]
+        expiry = last + DEADMAN_S + DT + 1e-9
+        braking = [r["v_cmd"] for r in frames if r["t"] >= expiry]
+        assert braking[0] < 0.3 and all(b <= a for a, b in itertools.pairwise(braking))
+        ramp_s = 0.3 / BRAKE_MPS2 + DT
+        assert all(r["v_cmd"] == 0.0 for r in frames if r["t"] >= expiry + ramp_s)
+        stopped = [r for r in frames if r["t"] >= expiry + 2.0]
         assert stopped and all(abs(r["v"]) < 0.02 for r in stopped)
         assert abs(idle["speeds"]["v"]) < 0.05
 
