@@ -9,7 +9,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -30,13 +30,16 @@ def free_port() -> int:
 
 
 @contextmanager
-def serving(scenario: Path, db: Path) -> Iterator[tuple[subprocess.Popen[str], str]]:
-    """``rovertwin serve`` in its own process (×5), healthy: the process and its URL."""
+def serving(
+    scenario: Path, db: Path, time_scale: float = 5.0, env_extra: Mapping[str, str] | None = None
+) -> Iterator[tuple[subprocess.Popen[str], str]]:
+    """``rovertwin serve`` in its own process, healthy: the process and its URL."""
     port = free_port()
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROVERTWIN_DB": str(db)}
     env.pop("ROVERTWIN_TOKEN", None)
+    env.update(env_extra or {})
     command = [sys.executable, "-m", "server.cli", "serve", str(scenario)]
-    command += ["--port", str(port), "--time-scale", "5"]
+    command += ["--port", str(port), "--time-scale", str(time_scale)]
     proc = subprocess.Popen(
         command, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
     )

@@ -1,18 +1,19 @@
-"""Real time under bad actors: while a served mission drives at time scale 1, a client
-hammers the API (writes without the token, over the rate limit, oversize, malformed, and
-refused teleop); the mission goes on unharmed at a real-time factor of at least 0.95."""
+"""Real time under bad actors: while a mission drives at time scale 1 in a real
+``rovertwin serve`` process, a client hammers the API (writes without the token, over the
+rate limit, oversize, malformed, and refused teleop); the mission goes on unharmed at a
+real-time factor of at least 0.95."""
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections import Counter
+from pathlib import Path
 
 import httpx
 
-from server.settings import Settings
 from tests.api.helpers import strict_json, wait_for
-from tests.safety.conftest import client, live
+from tests.safety.conftest import TOKEN, client
+from tests.safety.test_durability import serving
 
 ATTACK_S = 6.0
 """How long the attack lasts [s, wall clock]."""
@@ -20,12 +21,14 @@ MIN_RTF = 0.95
 """The issue's floor on the real-time factor."""
 
 
-def test_the_mission_keeps_real_time_under_bad_actors(fault_settings: Settings) -> None:
-    settings = dataclasses.replace(
-        fault_settings, time_scale=1.0, write_rate_per_s=20.0, write_burst=40
-    )
+def test_the_mission_keeps_real_time_under_bad_actors(tiny_scenario: Path, tmp_path: Path) -> None:
     big = b'{"waypoints": [' + b"[60.0, 36.0]," * 100_000 + b"[61.0, 36.0]]}"
-    with live(settings) as url, client(url) as http, httpx.Client(base_url=url) as anon:
+    token = {"ROVERTWIN_TOKEN": TOKEN}  # the default write rate (20/s, bursts of 40)
+    with (
+        serving(tiny_scenario, tmp_path / "runs.db", 1.0, token) as (_, url),
+        client(url) as http,
+        httpx.Client(base_url=url) as anon,
+    ):
         assert http.post("/api/mission/start").status_code == 200
         wait_for(lambda: strict_json(http.get("/api/state"))["speeds"]["v"] > 0.1, 10.0)
         first = strict_json(anon.get("/api/health"))
