@@ -66,11 +66,20 @@ function showState(s) {
   $("phase").textContent = s.phase;
   $("arm-mode").textContent = s.arm_mode;
   $("grasp").textContent = s.grasp;
-  $("faults").textContent = s.faults.length ? s.faults.join(", ") : "none";
+  $("faults").textContent = s.faults.length ? s.faults.map((f) => f.code).join(", ") : "none";
+  $("faults").title = s.faults.map((f) => `${f.code} at ${f.sim_time_s} s: ${f.message}`).join("\n");
+  $("btn-clear-faults").disabled = !s.faults.length;
+  const safety = s.safety || {};
+  $("held").textContent = safety.held ? "held" : "free";
+  $("speed-limit").textContent =
+    safety.speed_limit_mps === null || safety.speed_limit_mps === undefined
+      ? "–" : safety.speed_limit_mps.toFixed(2);
   const failure = $("failure");
-  failure.hidden = !s.failure_reason;
-  failure.textContent = s.failure_reason ? "failed: " + s.failure_reason : "";
-  const active = ["driving", "paused", "arm"].includes(s.mode);
+  const faultLines = s.faults.map((f) => `fault ${f.code}: ${f.message}`);
+  const lines = (s.failure_reason ? ["failed: " + s.failure_reason] : []).concat(faultLines);
+  failure.hidden = lines.length === 0;
+  failure.textContent = lines.join(" · ");
+  const active = ["driving", "paused", "arm", "teleop"].includes(s.mode);
   $("btn-start").disabled = active;
   $("btn-pause").disabled = s.mode !== "driving";
   $("btn-resume").disabled = s.mode !== "paused";

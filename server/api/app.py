@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import anyio.to_thread
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
@@ -22,10 +23,13 @@ from server.run_store import RunStore, RunStoreError
 from server.scenario import load_scenario
 from server.settings import ENV_NAMES, Settings, SettingsError
 
-from . import mission, path, runs, scenarios, state, telemetry, viewer, viewer_relay
+from . import inject, mission, path, runs, safety, scenarios, state, telemetry, viewer, viewer_relay
+from .auth import WriteAuthMiddleware
 from .errors import install_error_handlers
 from .host import TwinHost
 from .limits import BodyLimitMiddleware
+from .openapi_extras import document_write_guards
+from .rate_limit import WriteRateLimitMiddleware
 
 if TYPE_CHECKING:
     from server.viewer.service import Viewer
@@ -43,6 +47,7 @@ _TAGS = [
     {"name": "telemetry", "description": "Telemetry frames: JSON, CSV and a WebSocket."},
     {"name": "runs", "description": "Stored missions: their telemetry and metrics."},
     {"name": "viewer", "description": "The live 3D view and the path drawn on it."},
+    {"name": "safety", "description": "Teleop (with a deadman), faults, the command log."},
 ]
 
 _DESCRIPTION = """\
@@ -52,6 +57,13 @@ Units are SI and radians. Every error is `{"code", "message", "field"}`: `field`
 dotted name of the offending input (`speed_mps`, `waypoints.3`) or null. JSON bodies must be
 sent with `Content-Type: application/json`; NaN and Infinity are refused, and so are unknown
 fields.
+
+Writes (`POST`, `PUT`) answer a `command_id` and a `status` (refusals: the `Command-Id`
+header); `GET /api/commands/{id}` tells how each ended. When the server has a token
+(`ROVERTWIN_TOKEN`), every write needs `Authorization: Bearer <token>` (else 401); reads and
+the WebSocket are open. Writes are rate-limited per client address (429 with
+`Retry-After`). A latched fault (`state.faults`) holds the rover and refuses motion with 409
+`fault_active` until `POST /api/faults/clear`.
 
 Live telemetry: the WebSocket `/api/telemetry/ws?fields=t,x,y` sends the latest frame as a
 JSON object (`seq` and the chosen columns, as the rows of `GET /api/telemetry`) at the
@@ -77,11 +89,11 @@ def open_run_store(settings: Settings) -> RunStore:
     return store
 
 
-def start_viewer(host: TwinHost) -> Viewer:
+def start_viewer(host: TwinHost, settings: Settings) -> Viewer:
     """The live 3D view of ``host``, started (viser on loopback, relayed at ``/viewer/``)."""
     from server.viewer.service import Viewer
 
-    v = Viewer(host)
+    v = Viewer(host, settings)
     v.start()
     return v
 
@@ -101,7 +113,7 @@ def create_app(settings: Settings) -> FastAPI:
         try:
             await anyio.to_thread.run_sync(host.load, scenario)
             if settings.viewer:
-                app.state.viewer = await anyio.to_thread.run_sync(start_viewer, host)
+                app.state.viewer = await anyio.to_thread.run_sync(start_viewer, host, settings)
             yield
         finally:
             if app.state.viewer is not None:
@@ -121,9 +133,25 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.settings = settings
     app.state.host = host
     install_error_handlers(app)
+    # Outermost last: CORS → rate limit → token → body size → the routes.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
-    for module in (state, mission, path, scenarios, telemetry, runs, viewer, viewer_relay):
+    app.add_middleware(WriteAuthMiddleware, settings=settings)
+    app.add_middleware(
+        WriteRateLimitMiddleware, rate_per_s=settings.write_rate_per_s, burst=settings.write_burst
+    )
+    if settings.cors_origins:
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=list(settings.cors_origins),
+            allow_methods=["GET", "POST", "PUT", "DELETE"],
+            allow_headers=["Authorization", "Content-Type"],
+            expose_headers=["Command-Id", "Retry-After"],
+        )
+    for module in (state, mission, path, scenarios, telemetry, runs, safety, viewer, viewer_relay):
         app.include_router(module.router)
+    if settings.fault_injection:
+        app.include_router(inject.router)
+    document_write_guards(app)
     app.add_api_route("/", console_page, include_in_schema=False)
     app.mount("/static", StaticFiles(directory=WEB_DIR), name="static")
     return app

@@ -53,6 +53,27 @@ class SpeedRequest(RequestModel):
     )
 
 
+class TeleopRequest(RequestModel):
+    """A teleop command: good for 0.5 s of sim time (the deadman), then the rover stops."""
+
+    speed_mps: FiniteFloat = Field(
+        description="Chassis speed [m/s], ± the scenario's `drive.max_speed_mps` (< 0: reverse)."
+    )
+    curvature_per_m: FiniteFloat = Field(
+        default=0.0,
+        description="Curvature 1/R [1/m], > 0 turns left, within ± the rover's tightest turn.",
+    )
+
+
+class InjectRequest(RequestModel):
+    """A fault to inject for real (tests only)."""
+
+    kind: Literal["force", "nan_control", "block_loop", "lock_wheels", "controller_exception"]
+    duration_s: FiniteFloat = Field(
+        default=1.0, gt=0.0, le=5.0, description="How long `block_loop` blocks [s], (0, 5]."
+    )
+
+
 # -- responses ----------------------------------------------------------------------------------
 class Health(ResponseModel):
     """Whether the simulation loop is alive and keeping time."""
@@ -134,6 +155,32 @@ class Position(ResponseModel):
     z: Number
 
 
+class FaultBody(ResponseModel):
+    """A latched fault: the rover is held until `POST /api/faults/clear`."""
+
+    code: str = Field(description="`sim_diverged` or `controller_error`.")
+    message: str
+    sim_time_s: Number = Field(description="When it was latched [s of sim time].")
+    details: dict[str, str | int | float | bool | None] = Field(
+        description="Particulars: for `sim_diverged` MuJoCo's warnings (`bad_qacc_count`, "
+        "`bad_qacc_index` = the DOF…), `time_went_backwards`, `restored_time_s`."
+    )
+
+
+class Safety(ResponseModel):
+    """What the safety gate does this step."""
+
+    held: bool = Field(description="The rover is held (a fault is latched, or teleop expired).")
+    speed_limit_mps: Number = Field(
+        description="Speed limit [m/s]: the scenario's maximum, lowered within 3 m of the "
+        "terrain edge to 0 at 1.2 m."
+    )
+    edge_distance_m: Number = Field(
+        description="The footprint's distance to the terrain edge [m]; null when farther than "
+        "the geofence reaches."
+    )
+
+
 class State(ResponseModel):
     """The twin's latest published state."""
 
@@ -149,8 +196,12 @@ class State(ResponseModel):
     arm_mode: str = Field(description="The arm scheduler's mode (off, home, … done, failed).")
     grasp: str = Field(description="Where the sample is held: free, gripped, stored.")
     sample: Position = Field(description="The sample's centre in the world [m].")
-    faults: list[str]
-    failure_reason: str | None
+    faults: list[FaultBody] = Field(description="Latched faults (empty when healthy).")
+    failure_reason: str | None = Field(
+        description="Why the mission failed: `code: sentence` (`failed_to_make_progress: …`, "
+        "`timeout: …`, `sim_diverged: …` during an arm phase)."
+    )
+    safety: Safety
     path_version: int = Field(description="Grows by one every time the path is replaced.")
     warnings: dict[str, int] = Field(description="MuJoCo warnings so far (name → count).")
 
@@ -158,9 +209,30 @@ class State(ResponseModel):
 class CommandAccepted(ResponseModel):
     """A command the twin applied, and the state that shows it."""
 
-    command_id: int
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
     status: Literal["accepted"] = "accepted"
     state: State
+
+
+class CommandState(State):
+    """The state that shows a command, with the command's id and status."""
+
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
+    status: Literal["accepted"] = "accepted"
+
+
+class CommandStatus(ResponseModel):
+    """A write's command and how it ended."""
+
+    id: int
+    command: str = Field(description="What was asked: `StartMission`, `SetTeleop`, …")
+    status: Literal["pending", "accepted", "applied", "refused", "timed_out"] = Field(
+        description="`pending` (queued), `accepted` (the simulation applied it), `applied` (a "
+        "published state shows it), `refused` (see `code`), `timed_out` (the loop stalled)."
+    )
+    code: str | None = Field(description="Why it was refused (`fault_active`, `rover_moving`…).")
+    message: str | None
+    sim_time_s: Number = Field(description="Sim time of the state that showed or refused it [s].")
 
 
 class PathBody(ResponseModel):
@@ -193,6 +265,8 @@ class ScenarioLoaded(ResponseModel):
 
     scenario: str
     state: State
+    command_id: int = Field(description="Follow it with `GET /api/commands/{id}`.")
+    status: Literal["accepted"] = "accepted"
 
 
 class TelemetryPage(ResponseModel):

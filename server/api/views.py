@@ -16,9 +16,12 @@ from server.telemetry import ARM_JOINTS, MISSION_COLUMNS, PHASES
 
 from .models import (
     ArmJoints,
+    CommandState,
     Corners,
+    FaultBody,
     Pose,
     Position,
+    Safety,
     Speeds,
     State,
     Steering,
@@ -98,11 +101,29 @@ def state_of(snap: Snapshot) -> State:
         arm_mode=code_name(ARM_MODES, snap["arm_mode"]),
         grasp=code_name(GRASP_STATES, snap["grasp"]),
         sample=Position(x=col("sample_x"), y=col("sample_y"), z=col("sample_z")),
-        faults=list(snap.faults),
+        faults=[
+            FaultBody(
+                code=f.code,
+                message=f.message,
+                sim_time_s=finite(f.sim_time_s),
+                details=json_safe(dict(f.details)),
+            )
+            for f in snap.faults
+        ],
         failure_reason=snap.failure_reason,
+        safety=Safety(
+            held=snap.held,
+            speed_limit_mps=finite(snap.speed_limit_mps),
+            edge_distance_m=finite(snap.edge_distance_m),
+        ),
         path_version=snap.path_version,
         warnings=dict(snap.warnings),
     )
+
+
+def command_state(command_id: int, snap: Snapshot) -> CommandState:
+    """The state body of a snapshot that shows command ``command_id``."""
+    return CommandState(**dict(state_of(snap)), command_id=command_id)
 
 
 def telemetry_rows(

@@ -73,6 +73,10 @@ class CommandSender:
         self._queue.put(None)
         self._thread.join(timeout=5.0)
 
+    def report(self, text: str) -> None:
+        """Show ``text`` as the latest outcome."""
+        self._report(text)
+
     def _report(self, text: str) -> None:
         self.last = text
         if self.on_result is not None:

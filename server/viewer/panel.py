@@ -31,10 +31,17 @@ class Panel:
     """The panel's widgets and their callbacks."""
 
     def __init__(
-        self, server: viser.ViserServer, sender: CommandSender, draft: PathDraft, v_max: float
+        self,
+        server: viser.ViserServer,
+        sender: CommandSender,
+        draft: PathDraft,
+        v_max: float,
+        may_write: Callable[[int | None], bool],
     ) -> None:
         self.sender = sender
         self.draft = draft
+        self.may_write = may_write
+        """Whether the browser with this client id may write (the access token, if any)."""
         gui = server.gui
         with gui.add_folder("Mission"):
             self.status = gui.add_markdown("starting…")
@@ -57,25 +64,34 @@ class Panel:
         self._speed_shown = -1.0
         self._draft_shown = -1
 
-    def _submitter(self, make: Callable[[], cmd.Command]) -> Callable[[viser.GuiEvent[Any]], None]:
-        def submit(_event: viser.GuiEvent[Any]) -> None:
-            self.sender.submit(make())
+    def _guarded(self, action: Callable[[], object]) -> Callable[[viser.GuiEvent[Any]], None]:
+        """A callback that runs ``action`` for a browser allowed to write; set from the
+        server (no client) it does nothing."""
 
-        return submit
+        def run(event: viser.GuiEvent[Any]) -> None:
+            if event.client is None:
+                return
+            if not self.may_write(event.client_id):
+                self.sender.report("refused (unauthorized: enter the access token in this panel)")
+                return
+            action()
+
+        return run
+
+    def _submitter(self, make: Callable[[], cmd.Command]) -> Callable[[viser.GuiEvent[Any]], None]:
+        return self._guarded(lambda: self.sender.submit(make()))
 
     def _speed_changed(self, event: viser.GuiEvent[Any]) -> None:
-        if event.client is None:  # set by refresh, not by a user
-            return
-        self.sender.submit(cmd.SetSpeed(float(self.speed.value)))
+        self._guarded(lambda: self.sender.submit(cmd.SetSpeed(float(self.speed.value))))(event)
 
     def refresh(self, snap: Snapshot, viewers: int) -> None:
         """Show the twin's state (call from the viewer thread)."""
-        faults = ", ".join(snap.faults) if snap.faults else "none"
+        faults = ", ".join(f.code for f in snap.faults) if snap.faults else "none"
         self.status.content = (
             f"**{snap.mode.value}** · t = {snap.t:.1f} s · v = {snap['v']:.2f} m/s  \n"
             f"faults: {faults} · viewers: {viewers}"
         )
-        if snap.speed_set_mps != self._speed_shown:
+        if snap.speed_set_mps != self._speed_shown and self.speed.max >= snap.speed_set_mps >= 0:
             self._speed_shown = snap.speed_set_mps
             self.speed.value = min(snap.speed_set_mps, self.speed.max)  # type: ignore[misc]
         if self.drawing.value != self.draft.drawing:

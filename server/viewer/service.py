@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 import viser
 
+from server.api.auth import token_ok
 from server.api.host import Session, SimUnavailableError, TwinHost
+from server.settings import Settings
 
 from .command_sender import CommandSender
 from .panel import Panel
@@ -44,8 +46,11 @@ CAMERA_OFFSET_M = np.array([3.0, -6.0, 3.0])
 class Viewer:
     """The live 3D view of ``host``'s twin; ``start`` it, ``stop`` it."""
 
-    def __init__(self, host: TwinHost) -> None:
+    def __init__(self, host: TwinHost, settings: Settings | None = None) -> None:
         self.host = host
+        self.settings = settings or Settings()
+        self._writers: set[int] = set()
+        """Browsers that presented the access token (all may write when there is none)."""
         self.draft = PathDraft()
         self.server: viser.ViserServer | None = None
         self.sender = CommandSender(host)
@@ -74,7 +79,7 @@ class Viewer:
         )
         server.scene.on_click()(self._clicked)
         server.on_client_connect(self._connected)
-        server.on_client_disconnect(lambda client: self._follow.discard(client.client_id))
+        server.on_client_disconnect(self._disconnected)
         self.server = server
         self._thread = threading.Thread(target=self._loop, name="viewer", daemon=True)
         self._thread.start()
@@ -100,7 +105,37 @@ class Viewer:
         return 0 if self.server is None else len(self.server.get_clients())
 
     # -- browsers --------------------------------------------------------------------------
+    def may_write(self, client_id: int | None) -> bool:
+        """Whether a browser's controls may change the twin: always without a token setting,
+        else once that browser entered the token in its own panel."""
+        return self.settings.token is None or client_id in self._writers
+
+    def _disconnected(self, client: viser.ClientHandle) -> None:
+        self._follow.discard(client.client_id)
+        self._writers.discard(client.client_id)
+
+    def _ask_token(self, client: viser.ClientHandle) -> None:
+        """A token field in this browser's panel only (never shared, never echoed back)."""
+        field = client.gui.add_text("Access token", initial_value="")
+        status = client.gui.add_markdown("read-only: enter the token to use the controls")
+
+        def entered(_event: viser.GuiEvent[Any]) -> None:
+            presented = field.value.strip()
+            if not presented:
+                return
+            if token_ok(self.settings, presented):
+                self._writers.add(client.client_id)
+                status.content = "controls enabled"
+            else:
+                self._writers.discard(client.client_id)
+                status.content = "wrong token: read-only"
+            field.value = ""  # type: ignore[misc]
+
+        field.on_update(entered)
+
     def _connected(self, client: viser.ClientHandle) -> None:
+        if self.settings.token is not None:
+            self._ask_token(client)
         follow = client.gui.add_checkbox("Follow rover", initial_value=False)
 
         def toggled(_event: viser.GuiEvent[Any]) -> None:
@@ -123,7 +158,7 @@ class Viewer:
 
     def _clicked(self, event: viser.SceneClickEvent) -> None:
         scene = self._scene
-        if scene is None or not self.draft.drawing:
+        if scene is None or not self.draft.drawing or not self.may_write(event.client_id):
             return
         hit = ray_hit(
             scene.grid,
@@ -182,7 +217,7 @@ class Viewer:
         self._scene = TwinScene(server, session, self.draft)
         if self._panel is None:
             v_max = session.scenario.drive.max_speed_mps
-            self._panel = Panel(server, self.sender, self.draft, v_max)
+            self._panel = Panel(server, self.sender, self.draft, v_max, self.may_write)
         return self._scene
 
     def _move_cameras(self, server: viser.ViserServer, scene: TwinScene) -> None:
