@@ -110,6 +110,15 @@ class Viewer:
         else once that browser entered the token in its own panel."""
         return self.settings.token is None or client_id in self._writers
 
+    def present_token(self, client_id: int, presented: str) -> bool:
+        """A browser entered a token: it may write from now on if it is the right one
+        (compared in constant time); a wrong one takes write access away."""
+        if token_ok(self.settings, presented):
+            self._writers.add(client_id)
+            return True
+        self._writers.discard(client_id)
+        return False
+
     def _disconnected(self, client: viser.ClientHandle) -> None:
         self._follow.discard(client.client_id)
         self._writers.discard(client.client_id)
@@ -123,12 +132,8 @@ class Viewer:
             presented = field.value.strip()
             if not presented:
                 return
-            if token_ok(self.settings, presented):
-                self._writers.add(client.client_id)
-                status.content = "controls enabled"
-            else:
-                self._writers.discard(client.client_id)
-                status.content = "wrong token: read-only"
+            granted = self.present_token(client.client_id, presented)
+            status.content = "controls enabled" if granted else "wrong token: read-only"
             field.value = ""  # type: ignore[misc]
 
         field.on_update(entered)

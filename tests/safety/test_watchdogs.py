@@ -92,8 +92,14 @@ def test_teleop_stops_the_rover_when_its_commands_expire(fault_settings: Setting
 
 def test_locked_wheels_fail_the_mission_for_lack_of_progress(fault_settings: Settings) -> None:
     with live(fault_settings) as url, client(url) as http:
+        start = state(http)["pose"]
         assert http.post("/api/mission/start").status_code == 200
-        wait_for(lambda: state(http)["speeds"]["v"] > 0.2, timeout_s=20.0)
+
+        def driven() -> float:
+            pose = state(http)["pose"]
+            return math.hypot(pose["x"] - start["x"], pose["y"] - start["y"])
+
+        wait_for(lambda: driven() > 0.3, timeout_s=30.0)  # well under way, whatever the load
         locked = http.post("/api/test/inject", json={"kind": "lock_wheels"})
         assert locked.status_code == 200
         t_lock = strict_json(locked)["state"]["sim_time_s"]
@@ -109,4 +115,4 @@ def test_locked_wheels_fail_the_mission_for_lack_of_progress(fault_settings: Set
         moved = max(math.hypot(r["x"] - end["x"], r["y"] - end["y"]) for r in window)
         assert moved < MIN_PROGRESS_M
         # It had driven before the lock: not a rover that never moved.
-        assert math.hypot(track[0]["x"] - end["x"], track[0]["y"] - end["y"]) > 0.1
+        assert math.hypot(start["x"] - end["x"], start["y"] - end["y"]) > 0.25
