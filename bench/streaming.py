@@ -12,14 +12,18 @@ batches the viewer sent per second, and the twin's real-time factor sampled from
 ``/api/health`` twice a second (its minimum). Prints one table; exit 1 when the real-time
 factor with 5 browsers falls below 0.98.
 
-The browsers share the machine's cores with the server: their rendering is not counted in
-the server's CPU, but it does compete with it, which is what the real-time factor checks.
+The browsers stand for operators on other machines, but here they share the server's two
+cores and render their WebGL in software (each page can take a whole core). So they run at
+a lower scheduling priority (``nice`` +``BROWSER_NICE``), as a load generator should: the
+server gets the CPU it asks for, and what is measured is what streaming costs it. Their
+rendering is not counted in the server's CPU.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -34,6 +38,8 @@ RTF_TARGET = 0.98
 HEALTH_PERIOD_S = 0.5
 SETTLE_S = 4.0
 """After the browsers connected, before measuring [s]: scene downloads are done."""
+BROWSER_NICE = 10
+"""How much lower the browsers' scheduling priority is than the server's."""
 COUNTS = (0, 1, 5)
 KEY_OF_COUNT = {0: "0_clients", 1: "1_client", 5: "5_clients"}
 
@@ -108,6 +114,9 @@ def run(args: argparse.Namespace) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         proc = start_server(args.scenario, port, Path(tmp) / "runs.db")
         try:
+            # From here on this process and its children (Playwright, Chromium) yield the
+            # CPU to the server, which was started before.
+            os.nice(BROWSER_NICE)
             with httpx.Client(base_url=base, timeout=10.0) as http, sync_playwright() as pw:
                 wait_healthy(http)
                 browser = pw.chromium.launch(

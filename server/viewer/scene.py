@@ -23,6 +23,7 @@ from server.sim.height_grid import HeightGrid
 from server.snapshot import Snapshot
 
 from .body_meshes import body_meshes
+from .body_tree import BodyTree
 from .path_draft import PathDraft
 from .pose_feed import PoseFeed
 from .terrain_mesh import terrain_mesh
@@ -85,21 +86,20 @@ class TwinScene:
         self.draft = draft
         twin = session.twin
         self.grid = twin.grid
-        meshes = body_meshes(twin.sim.model)
-        self.feed = PoseFeed(
-            np.array([b.body_id for b in meshes], dtype=np.int64), twin.sim.ids.arm_mount_body
-        )
+        meshes = {b.body_id: b for b in body_meshes(twin.sim.model)}
+        self.tree = BodyTree.from_model(twin.sim.model, list(meshes))
+        self.feed = PoseFeed(self.tree.body_ids, twin.sim.ids.arm_mount_body)
         scene = server.scene
         self._nodes: list[Any] = []
         self._nodes.append(
             scene.add_mesh_trimesh(f"{ROOT}/terrain", terrain_mesh(self.grid), cast_shadow=False)
         )
         self._frames = []
-        for body in meshes:
-            frame = scene.add_frame(f"{ROOT}/rover/{body.name}", show_axes=False)
-            for k, part in enumerate(body.parts):
+        for body_id, path in zip(self.tree.body_ids, self.tree.paths, strict=True):
+            frame = scene.add_frame(f"{ROOT}/rover/{path}", show_axes=False)
+            for k, part in enumerate(meshes[int(body_id)].parts):
                 scene.add_mesh_simple(
-                    f"{ROOT}/rover/{body.name}/part{k}", part.vertices, part.faces, color=part.rgb
+                    f"{ROOT}/rover/{path}/part{k}", part.vertices, part.faces, color=part.rgb
                 )
             self._frames.append(frame)
         self._nodes.extend(self._frames)
@@ -118,36 +118,40 @@ class TwinScene:
         self._draft_nodes: list[Any] = []
         self._draft_version = -1
         self._pose_key = -2
-        self._sent_pos: NDArray[np.float64] | None = None
-        self._sent_quat = np.zeros((0, 4))
+        self._sent_pos = np.full((len(self._frames), 3), np.inf)
+        self._sent_quat = np.full((len(self._frames), 4), np.inf)
         session.add_step_hook(self.feed.capture)
 
     # -- poses, every frame ------------------------------------------------------------------
     def invalidate(self) -> None:
         """Send the poses at the next ``update_poses`` even if they have not changed."""
         self._pose_key = -2
-        self._sent_pos = None
+        self._sent_pos[:] = np.inf
+        self._sent_quat[:] = np.inf
 
     def update_poses(self, now: float) -> bool:
-        """Move the bodies to their pose at wall time ``now``; True if anything was sent."""
+        """Move the bodies to their pose at wall time ``now``, in one atomic batch of only the
+        nodes that moved relative to their parents; True if anything was sent."""
         got = self.feed.at(now)
         if got is None:
             return False
-        pos, quat, key = got
+        pos_world, quat_world, key = got
         if key != -1 and key == self._pose_key:
             return False
         self._pose_key = key
-        if (
-            self._sent_pos is not None
-            and np.max(np.abs(pos - self._sent_pos)) < POSE_EPS_M
-            and np.max(np.abs(quat - self._sent_quat)) < POSE_EPS_M
-        ):
+        pos, quat = self.tree.local(pos_world, quat_world)
+        quat = np.where(quat[:, :1] < 0.0, -quat, quat)  # one sign: comparable
+        moved_p = np.max(np.abs(pos - self._sent_pos), axis=1) >= POSE_EPS_M
+        moved_q = np.max(np.abs(quat - self._sent_quat), axis=1) >= POSE_EPS_M
+        if not (moved_p.any() or moved_q.any()):
             return False  # standing still: nothing new to draw
-        self._sent_pos, self._sent_quat = pos, quat
         with self.server.atomic():
-            for frame, p, q in zip(self._frames, pos, quat, strict=True):
-                frame.position = p
-                frame.wxyz = q
+            for k in np.flatnonzero(moved_p):
+                self._frames[k].position = pos[k]
+            for k in np.flatnonzero(moved_q):
+                self._frames[k].wxyz = quat[k]
+        self._sent_pos[moved_p] = pos[moved_p]
+        self._sent_quat[moved_q] = quat[moved_q]
         return True
 
     # -- the rest, a few times a second ------------------------------------------------------
