@@ -161,6 +161,20 @@ FIGURES: Final[tuple[Figure, ...]] = (
     ),
     Figure("server CPU under API load", "api_load", "cores", key("server_cpu_cores"), digits=2),
     Figure(
+        "streaming: server CPU, 1 browser client",
+        "streaming",
+        "cores",
+        key("server_cpu_cores_1_client"),
+        digits=3,
+    ),
+    Figure(
+        "streaming: server CPU, 5 browser clients",
+        "streaming",
+        "cores",
+        key("server_cpu_cores_5_clients"),
+        digits=3,
+    ),
+    Figure(
         "streaming: server CPU per browser client", "streaming", "cores", per_client_cost, digits=3
     ),
     Figure(
