@@ -8,9 +8,11 @@ Chromium (Playwright; software WebGL): each page shows the 3D view (viser throug
 ``/viewer`` relay), polls the state and plots the telemetry WebSocket. For each count it
 waits until the server reports that many 3D viewers, lets them settle, then measures over
 ``--seconds``: the server process's CPU (user + system, ``/proc``) in cores, the pose
-batches the viewer sent per second, and the twin's real-time factor sampled from
-``/api/health`` twice a second (its minimum). Prints one table; exit 1 when the real-time
-factor with 5 browsers falls below 0.98.
+batches the viewer sent per second, and the twin's real-time factor from ``/api/health``
+sampled twice a second: simulated over wall time across every 5 s span (both read by the
+server at the same step, so the request's own latency does not count; the smallest), and
+the smallest the loop itself reported over its 2 s window. Prints one table; exit 1 when the
+5 s real-time factor with 5 browsers falls below 0.98.
 
 The browsers stand for operators on other machines, but here they share the server's two
 cores and render their WebGL in software (each page can take a whole core). So they run at
@@ -57,7 +59,8 @@ def wait_healthy(http: httpx.Client, timeout_s: float = 60.0) -> None:
 
 
 def keep_driving(http: httpx.Client) -> None:
-    """Make sure the rover drives (restart the mission if it ended)."""
+    """Make sure the rover drives: restart the mission if it ended, then let the restart
+    (a reset re-places and settles the rover in one long step) pass before measuring."""
     state = http.get("/api/state").json()
     mode = state["mode"]
     if mode == "driving":
@@ -66,6 +69,7 @@ def keep_driving(http: httpx.Client) -> None:
     if mode != "idle":
         http.post("/api/mission/reset")
     http.post("/api/mission/start")
+    time.sleep(SETTLE_S)
 
 
 def wait_viewers(http: httpx.Client, n: int, timeout_s: float = 90.0) -> None:
@@ -77,18 +81,46 @@ def wait_viewers(http: httpx.Client, n: int, timeout_s: float = 90.0) -> None:
     raise SystemExit(f"the server did not see {n} viewers within {timeout_s:.0f} s")
 
 
+RTF_WINDOW_S = 5.0
+"""The real-time factor is judged over windows this long [s] (simulated over wall time)."""
+
+
+def windowed_rtf(samples: list[tuple[float, float]], window_s: float) -> float:
+    """The smallest simulated/wall time ratio over any span of at least ``window_s`` between
+    two (wall [s], simulated [s]) samples, first to last sample if shorter."""
+    worst = float("inf")
+    j = 0
+    for i, (w0, s0) in enumerate(samples):
+        j = max(j, i + 1)
+        while j < len(samples) and samples[j][0] - w0 < window_s:
+            j += 1
+        if j == len(samples):
+            break
+        w1, s1 = samples[j]
+        worst = min(worst, (s1 - s0) / (w1 - w0))
+    if worst == float("inf") and len(samples) >= 2:
+        (w0, s0), (w1, s1) = samples[0], samples[-1]
+        worst = (s1 - s0) / (w1 - w0)
+    return worst
+
+
 def measure(http: httpx.Client, pid: int, seconds: float) -> dict[str, float]:
-    """Server CPU [cores], pose batches [1/s] and the minimum real-time factor over a window."""
+    """Server CPU [cores], pose batches [1/s] and the real-time factor over a window: the
+    smallest over ``RTF_WINDOW_S`` spans, and the smallest the loop reported (its own window
+    of 50 steps, 2 s, which a single late step of 40 ms already takes to 0.98)."""
     cpu0, frames0, t0 = (
         cpu_seconds(pid),
         http.get("/api/viewer").json()["frames_sent"],
         time.monotonic(),
     )
     rtf: list[float] = []
+    clock: list[tuple[float, float]] = []
     while time.monotonic() - t0 < seconds:
-        value = http.get("/api/health").json().get("real_time_factor")
-        if value is not None:
-            rtf.append(float(value))
+        health = http.get("/api/health").json()
+        if health.get("real_time_factor") is not None:
+            rtf.append(float(health["real_time_factor"]))
+        if health.get("sim_time_s") is not None and health.get("loop_time_s") is not None:
+            clock.append((float(health["loop_time_s"]), float(health["sim_time_s"])))
         time.sleep(HEALTH_PERIOD_S)
     cpu1, frames1, t1 = (
         cpu_seconds(pid),
@@ -101,7 +133,8 @@ def measure(http: httpx.Client, pid: int, seconds: float) -> dict[str, float]:
         if cpu0 is not None and cpu1 is not None
         else float("nan"),
         "pose_batches_per_s": (frames1 - frames0) / wall,
-        "rtf_min": min(rtf) if rtf else float("nan"),
+        "rtf_min": windowed_rtf(clock, RTF_WINDOW_S) if len(clock) >= 2 else float("nan"),
+        "rtf_loop_min": min(rtf) if rtf else float("nan"),
     }
 
 
@@ -138,10 +171,12 @@ def run(args: argparse.Namespace) -> dict[str, float]:
                         figures[f"server_cpu_cores_{key}"] = got["cpu_cores"]
                         figures[f"pose_batches_per_s_{key}"] = got["pose_batches_per_s"]
                         figures[f"rtf_min_{key}"] = got["rtf_min"]
+                        figures[f"rtf_loop_min_{key}"] = got["rtf_loop_min"]
                         print(
                             f"{n} browser(s): server {got['cpu_cores']:.2f} cores, "
                             f"{got['pose_batches_per_s']:.1f} pose batches/s, "
-                            f"real-time factor min {got['rtf_min']:.3f}",
+                            f"real-time factor min {got['rtf_min']:.3f} over "
+                            f"{RTF_WINDOW_S:g} s windows ({got['rtf_loop_min']:.3f} over 2 s)",
                             flush=True,
                         )
                 finally:
@@ -163,6 +198,7 @@ def report(figures: dict[str, float]) -> bool:
         ("per browser [cores]", "server_cpu_cores_per_client", ""),
         ("pose batches/s, 5 browsers", "pose_batches_per_s_5_clients", ">= 30"),
         ("real-time factor min, 5 browsers", "rtf_min_5_clients", f">= {RTF_TARGET}"),
+        ("  (the loop's own 2 s window)", "rtf_loop_min_5_clients", ""),
     ]
     for label, key, target in rows:
         print(f"{label:34}{figures[key]:>10.3f}  {target:>8}")

@@ -98,6 +98,7 @@ class RealTimeRunner:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._last_step_wall = time.perf_counter()
+        self._start_wall = self._last_step_wall
         self.error: BaseException | None = None
 
     def start(self) -> None:
@@ -124,6 +125,12 @@ class RealTimeRunner:
         return time.perf_counter() - self._last_step_wall
 
     @property
+    def loop_time_s(self) -> float:
+        """Wall time from the loop's start to its latest step [s] (with ``steps``, and the
+        snapshot's time taken at that same step, a client measures the pace over any span)."""
+        return self._last_step_wall - self._start_wall
+
+    @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall second over the recent window (0 before two steps)."""
         marks = self._marks
@@ -134,7 +141,7 @@ class RealTimeRunner:
 
     def _run(self) -> None:
         dt_wall = self.twin.dt / self.time_scale
-        due = time.perf_counter()
+        due = self._start_wall = time.perf_counter()
         try:
             while not self._stop.is_set():
                 self.twin.step()

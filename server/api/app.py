@@ -8,6 +8,7 @@ and closes the store.
 
 from __future__ import annotations
 
+import gc
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import TYPE_CHECKING
@@ -89,6 +90,17 @@ def open_run_store(settings: Settings) -> RunStore:
     return store
 
 
+def freeze_heap() -> None:
+    """Collect once, then move every object alive now out of the garbage collector's view.
+
+    What exists after start-up (the model, the terrain, the twin, the scene) lives as long
+    as the server; left in the oldest generation, each full collection would walk all of it
+    and stop every thread for 50–150 ms, enough to make the real-time loop miss steps.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def start_viewer(host: TwinHost, settings: Settings) -> Viewer:
     """The live 3D view of ``host``, started (viser on loopback, relayed at ``/viewer/``)."""
     from server.viewer.service import Viewer
@@ -114,6 +126,7 @@ def create_app(settings: Settings) -> FastAPI:
             await anyio.to_thread.run_sync(host.load, scenario)
             if settings.viewer:
                 app.state.viewer = await anyio.to_thread.run_sync(start_viewer, host, settings)
+            await anyio.to_thread.run_sync(freeze_heap)
             yield
         finally:
             if app.state.viewer is not None:

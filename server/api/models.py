@@ -83,6 +83,10 @@ class Health(ResponseModel):
     real_time_factor: Number = Field(description="Simulated seconds per wall second, recently.")
     seconds_since_step: Number = Field(description="Wall time since the last step [s].")
     steps: int = Field(description="Control steps since the loop started.")
+    loop_time_s: Number = Field(
+        description="Wall time from the loop's start to its latest step [s]: with "
+        "`sim_time_s` (taken at that same step) it gives the pace over any span."
+    )
     overruns: int = Field(description="Times the loop fell behind and dropped its backlog.")
     reason: str | None = Field(default=None, description="Why the loop is unavailable.")
 

@@ -8,9 +8,11 @@ simulation loop) and the process exits 0.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import signal
 import socket
+import sys
 import threading
 from collections.abc import Iterator, Mapping
 from types import FrameType
@@ -88,11 +90,30 @@ def server_for(settings: Settings) -> uvicorn.Server:
     return uvicorn.Server(config)
 
 
+GIL_SWITCH_INTERVAL_S = 0.0005
+"""How long a thread may keep the GIL while another waits for it [s] (Python's default is
+5 ms). Each physics step releases the GIL and takes it back; with the 3D view, the relay and
+the API busy in other threads, waiting up to 5 ms each time cost the real-time loop up to a
+whole control period per step."""
+GC_THRESHOLDS = (50_000, 20, 20)
+"""Allocations between young collections, and the ratios for the older ones: full passes
+(50–150 ms with every thread stopped) become rare; what lives for the whole run is frozen
+out of them after start-up (``server.api.app.freeze_heap``)."""
+
+
+def tune_for_real_time() -> None:
+    """Process-wide interpreter settings for the real-time loop (``GIL_SWITCH_INTERVAL_S``,
+    ``GC_THRESHOLDS``); the server process sets them before serving."""
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    gc.set_threshold(*GC_THRESHOLDS)
+
+
 def serve(flags: Mapping[str, object], environ: Mapping[str, str] | None = None) -> int:
     """Run the server until SIGINT/SIGTERM; SettingsError/ScenarioError for bad settings."""
     settings = load_settings(os.environ if environ is None else environ, flags)
     scenario = load_scenario(settings.scenario)
     sock = bind(settings.host, settings.port)
+    tune_for_real_time()
     server = server_for(settings)
     url = base_url(settings)
     print(f"rovertwin: serving scenario {scenario.name} at {url}", flush=True)

@@ -34,6 +34,7 @@ def health(host: HostDep) -> JSONResponse:
             real_time_factor=None,
             seconds_since_step=None,
             steps=0,
+            loop_time_s=None,
             overruns=0,
             reason=str(err),
         )
@@ -46,6 +47,7 @@ def health(host: HostDep) -> JSONResponse:
         real_time_factor=finite(runner.real_time_factor),
         seconds_since_step=finite(runner.seconds_since_step),
         steps=runner.steps,
+        loop_time_s=finite(runner.loop_time_s),
         overruns=runner.overruns,
         reason=problem,
     )

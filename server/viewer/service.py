@@ -11,6 +11,7 @@ simulation.
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import logging
 import threading
@@ -59,6 +60,7 @@ class Viewer:
         self._follow: set[int] = set()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._clients_seen = 0
         self.frames_sent = 0
         """Pose batches sent since start (all browsers)."""
 
@@ -204,7 +206,13 @@ class Viewer:
         scene = self._scene
         if scene is None or scene.session is not session:
             scene = self._rebuild(server, session)
-        if self.clients == 0:
+        clients = self.clients
+        if clients != self._clients_seen:
+            # A browser came or went: what its connection keeps (the scene replayed to it)
+            # lives as long as it does; keep it out of full GC passes (see freeze_heap).
+            self._clients_seen = clients
+            gc.freeze()
+        if clients == 0:
             scene.invalidate()  # nobody watches; the next browser gets fresh poses
         elif scene.update_poses(time.monotonic()):
             self.frames_sent += 1
@@ -220,6 +228,7 @@ class Viewer:
             self._scene.remove()
         self.draft.clear()
         self._scene = TwinScene(server, session, self.draft)
+        gc.freeze()  # the scene's objects live as long as it does: keep them out of GC passes
         if self._panel is None:
             v_max = session.scenario.drive.max_speed_mps
             self._panel = Panel(server, self.sender, self.draft, v_max, self.may_write)

@@ -40,8 +40,13 @@ def test_health(shared_client: TestClient) -> None:
     assert {"sim_time_s", "real_time_factor", "seconds_since_step"} <= set(body)
     assert body["seconds_since_step"] < 0.5
     t0 = body["sim_time_s"]
-    wait_for(lambda: strict_json(shared_client.get("/api/health"))["sim_time_s"] > t0)
-    assert strict_json(shared_client.get("/api/health"))["real_time_factor"] > 1.0
+    later = wait_for(
+        lambda: (h := strict_json(shared_client.get("/api/health")))["sim_time_s"] > t0 + 1.0 and h
+    )
+    assert later["real_time_factor"] > 1.0
+    # The loop's own clock, read at the same step as sim_time_s: the pace over the span.
+    pace = (later["sim_time_s"] - t0) / (later["loop_time_s"] - body["loop_time_s"])
+    assert pace > 1.0  # the test app fast-forwards
 
 
 def test_state_has_every_part(shared_client: TestClient) -> None:

@@ -128,3 +128,14 @@ def test_the_recorded_command_leaves_out_where_the_json_went() -> None:
         "python -m bench.suite --quick --write-docs"
     )
     assert command_text(["--json=/tmp/x.json"]) == "python -m bench.suite"
+
+
+def test_the_streaming_pace_is_judged_over_whole_windows() -> None:
+    from bench.streaming import windowed_rtf
+
+    steady = [(0.5 * k, 0.5 * k) for k in range(30)]  # (loop wall [s], sim [s]): real time
+    assert windowed_rtf(steady, 5.0) == 1.0
+    # A 0.4 s stall between 6 and 6.5 s: the worst 5 s span holds it whole.
+    stalled = [(w, s if w < 6.5 else s - 0.4) for w, s in steady]
+    assert abs(windowed_rtf(stalled, 5.0) - (5.0 - 0.4) / 5.0) < 1e-9
+    assert windowed_rtf(steady[:4], 5.0) == 1.0  # shorter than a window: first to last
