@@ -3,9 +3,9 @@
 viser listens on loopback only, on a port the OS picks; browsers reach it through the API's
 ``/viewer/`` relay (``server.api.viewer_relay``), so the twin needs one public port. The
 viewer thread redraws the bodies ``RATE_HZ`` times a second (between the two latest steps,
-``PoseFeed``), the overlays and the panel ``OVERLAY_HZ`` times a second, and rebuilds the
-scene when a new scenario is loaded. A failure in the viewer is logged and never reaches the
-simulation.
+``PoseFeed``), the overlays ``OVERLAY_HZ`` and the panel ``PANEL_HZ`` times a second, and
+rebuilds the scene when a new scenario is loaded. A failure in the viewer is logged and
+never reaches the simulation.
 """
 
 from __future__ import annotations
@@ -36,7 +36,9 @@ log = logging.getLogger(__name__)
 RATE_HZ = 40.0
 """Body poses per second sent to the browsers (steps come at 25 Hz: see ``PoseFeed``)."""
 OVERLAY_HZ = 8.0
-"""Path, trail, look-ahead, arm waypoints and the panel: refreshes per second."""
+"""Path, trail, look-ahead, arm waypoints and the draft: refreshes per second."""
+PANEL_HZ = 2.0
+"""The panel's status text: refreshes per second (each one goes to every browser)."""
 FOLLOW_HZ = 10.0
 """Camera moves per second for a browser that follows the rover."""
 CAMERA_OFFSET_M = np.array([3.0, -6.0, 3.0])
@@ -180,11 +182,14 @@ class Viewer:
         period = 1.0 / RATE_HZ
         every_overlay = max(round(RATE_HZ / OVERLAY_HZ), 1)
         every_follow = max(round(RATE_HZ / FOLLOW_HZ), 1)
+        every_panel = max(round(RATE_HZ / PANEL_HZ), 1)
         tick = 0
         next_t = time.monotonic()
         while not self._stop.is_set():
             try:
-                self._frame(tick % every_overlay == 0, tick % every_follow == 0)
+                self._frame(
+                    tick % every_overlay == 0, tick % every_follow == 0, tick % every_panel == 0
+                )
             except Exception:
                 log.exception("the 3D view failed to update; retrying")
                 self._stop.wait(1.0)
@@ -196,7 +201,7 @@ class Viewer:
             elif delay > 0:
                 self._stop.wait(delay)
 
-    def _frame(self, overlays: bool, follow: bool) -> None:
+    def _frame(self, overlays: bool, follow: bool, panel: bool) -> None:
         server = self.server
         assert server is not None
         try:
@@ -218,8 +223,8 @@ class Viewer:
             self.frames_sent += 1
         if overlays:
             scene.update_overlays()
-            assert self._panel is not None
-            self._panel.refresh(session.twin.snapshot, self.clients)
+        if panel and self._panel is not None:
+            self._panel.refresh(session.twin.snapshot, clients)
         if follow and self._follow:
             self._move_cameras(server, scene)
 
