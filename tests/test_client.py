@@ -6,12 +6,10 @@ machine allows); the tests run in file order and each leaves the twin reset and 
 
 from __future__ import annotations
 
-import dataclasses
 import io
 import json
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,7 +18,7 @@ from typing import Any
 import pytest
 from mcap.reader import make_reader
 
-from server.api.serve import bind, server_for
+from server.api.serve import bind
 from server.client import (
     ApiError,
     ClientError,
@@ -31,7 +29,7 @@ from server.client import (
 )
 from server.settings import Settings
 from tests.api.conftest import SHORT_PATH, write_scenario
-from tests.api.helpers import wait_for
+from tests.api.helpers import served_in_thread, wait_for
 
 REPO = Path(__file__).resolve().parents[1]
 SHORT_WAYPOINTS = [[57.93, 36.49], [60.0, 36.40], [62.0, 36.10]]
@@ -47,21 +45,8 @@ def server_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
         telemetry_ws_hz=50.0,
         db_path=str(scenario.parent / "runs.db"),
     )
-    sock = bind("127.0.0.1", 0)
-    port = sock.getsockname()[1]
-    server = server_for(dataclasses.replace(settings, port=port))
-    server.config.log_level = "warning"
-    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    try:
-        wait_for(lambda: server.started or not thread.is_alive(), timeout_s=30.0)
-        assert server.started
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(15.0)
-        sock.close()
-    assert not thread.is_alive()
+    with served_in_thread(settings) as url:
+        yield url
 
 
 @pytest.fixture

@@ -17,7 +17,7 @@ import pytest
 
 from server.api.serve import bind, server_for
 from server.settings import Settings
-from tests.api.helpers import strict_json, wait_for
+from tests.api.helpers import served_in_thread, strict_json, wait_for
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -25,21 +25,8 @@ REPO = Path(__file__).resolve().parents[2]
 @pytest.fixture
 def live_server(settings: Settings) -> Iterator[str]:
     """uvicorn serving the app on a free port, in a thread; stopped with ``should_exit``."""
-    sock = bind("127.0.0.1", 0)
-    port = sock.getsockname()[1]
-    server = server_for(settings)
-    server.config.log_level = "warning"
-    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    try:
-        wait_for(lambda: server.started or not thread.is_alive(), timeout_s=20.0)
-        assert server.started
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(15.0)
-        sock.close()
-    assert not thread.is_alive()
+    with served_in_thread(settings, start_timeout_s=20.0) as url:
+        yield url
 
 
 def test_health_and_a_mission_over_http(live_server: str) -> None:

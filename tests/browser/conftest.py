@@ -14,7 +14,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,6 +22,7 @@ from typing import Any
 import pytest
 
 from tests.api.conftest import write_scenario
+from tests.api.helpers import wait_for
 from tests.browser_check import CHROMIUM_ARGS, chromium_path
 
 BROWSER_PATH = [[57.93, 36.49], [59.0, 36.45]]
@@ -56,14 +56,8 @@ def send_json(method: str, url: str, body: Any) -> Any:
 
 
 def wait_until(probe: Any, timeout_s: float, what: str, interval_s: float = 0.1) -> Any:
-    deadline = time.monotonic() + timeout_s
-    while True:
-        value = probe()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise AssertionError(f"{what}: not within {timeout_s} s")
-        time.sleep(interval_s)
+    """``wait_for`` at a pace for pages and servers (0.1 s), naming what it waits for."""
+    return wait_for(probe, timeout_s, interval_s, what)
 
 
 def browser_scenario(folder: Path) -> Path:

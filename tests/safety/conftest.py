@@ -4,18 +4,15 @@ token, a real uvicorn server on a free port, and authorised HTTP clients."""
 from __future__ import annotations
 
 import contextlib
-import dataclasses
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
 
-from server.api.serve import bind, server_for
 from server.settings import Settings
 from tests.api.conftest import write_scenario
-from tests.api.helpers import wait_for
+from tests.api.helpers import served_in_thread
 
 TOKEN = "safety-token-0123456789abcdef"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
@@ -40,24 +37,8 @@ def fault_settings(tiny_scenario: Path, tmp_path: Path) -> Settings:
     )
 
 
-@contextlib.contextmanager
-def live(settings: Settings) -> Iterator[str]:
-    """uvicorn serving the app on a free loopback port, in a thread: its base URL."""
-    sock = bind("127.0.0.1", 0)
-    port = sock.getsockname()[1]
-    server = server_for(dataclasses.replace(settings, port=port))
-    server.config.log_level = "warning"
-    thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
-    thread.start()
-    try:
-        wait_for(lambda: server.started or not thread.is_alive(), timeout_s=30.0)
-        assert server.started
-        yield f"http://127.0.0.1:{port}"
-    finally:
-        server.should_exit = True
-        thread.join(15.0)
-        sock.close()
-    assert not thread.is_alive()
+live = served_in_thread
+"""uvicorn serving the app on a free loopback port, in a thread: its base URL."""
 
 
 @contextlib.contextmanager
