@@ -19,77 +19,42 @@ tokens are refused, as the server never sends them.
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Collection, Iterable, Iterator, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any, Final
-from urllib.parse import quote
+from typing import Any, Final
 
 import httpx
 
+from server.client_wire import (
+    JSON_HEADERS,
+    ApiError,
+    ClientError,
+    Json,
+    PathFile,
+    TelemetryPage,
+    WaitTimeoutError,
+    json_body,
+    path_segment,
+    strict_loads,
+)
+
+__all__ = [
+    "ApiError",
+    "ClientError",
+    "RovertwinClient",
+    "TelemetryPage",
+    "WaitTimeoutError",
+    "strict_loads",
+]
+
 DEFAULT_URL: Final = "http://127.0.0.1:8000"
 
-Json = Any
-"""A JSON value as ``json.loads`` returns it (dict, list, str, int, float, bool, None)."""
 
 FINAL_MODES: Final = frozenset({"done", "failed"})
 """Modes a mission ends in."""
-
-
-class ClientError(Exception):
-    """The client could not get an answer from the API (transport, timeout, bad reply)."""
-
-
-class ApiError(ClientError):
-    """The server answered an error: HTTP ``status`` and the body's ``code``/``message``/``field``.
-
-    For the telemetry WebSocket, ``status`` is the close code (1008 for a bad request).
-    """
-
-    def __init__(self, status: int, code: str, message: str, field: str | None = None) -> None:
-        super().__init__(f"{status} {code}: {message}" + (f" (field {field})" if field else ""))
-        self.status = status
-        self.code = code
-        self.message = message
-        self.field = field
-
-
-class WaitTimeoutError(ClientError, TimeoutError):
-    """``wait_for_mode`` gave up; ``state`` is the last state it read."""
-
-    def __init__(self, message: str, state: dict[str, Any] | None) -> None:
-        super().__init__(message)
-        self.state = state
-
-
-@dataclass(frozen=True)
-class TelemetryPage:
-    """One answer of ``GET /api/telemetry``: rows oldest first, each ``{"seq", field…}``."""
-
-    fields: list[str]
-    rows: list[dict[str, Any]]
-    """Each ``{"seq": int, column: float | str | None, …}``."""
-    oldest_seq: int | None
-    latest_seq: int | None
-    gap: bool
-    """Frames after ``since`` were already dropped: re-sync from ``oldest_seq``."""
-
-
-def _refuse_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not JSON")
-
-
-def strict_loads(text: str | bytes) -> Json:
-    """``json.loads`` refusing NaN, Infinity and -Infinity (ValueError)."""
-    return json.loads(text, parse_constant=_refuse_constant)
-
-
-PathFile = str | os.PathLike[str] | tuple[str, bytes | IO[bytes]]
-"""A path file to upload: a file name on disk, or ``(file name, bytes or binary file)``."""
 
 
 class RovertwinClient:
@@ -222,7 +187,7 @@ class RovertwinClient:
 
     def load_scenario(self, name: str) -> dict[str, Any]:
         """``POST /api/scenarios/{name}``: a fresh twin; ``{"scenario", "state"}``."""
-        body: dict[str, Any] = self._json("POST", f"/api/scenarios/{_segment(name)}")
+        body: dict[str, Any] = self._json("POST", f"/api/scenarios/{path_segment(name)}")
         return body
 
     # -- path and speed -------------------------------------------------------------------------
@@ -235,7 +200,7 @@ class RovertwinClient:
         """``PUT /api/path`` with waypoints ``[x, y]`` [m]; answers the new state."""
         points = [[float(x), float(y)] for x, y in waypoints]
         body: dict[str, Any] = self._json(
-            "PUT", "/api/path", content=_json_body({"waypoints": points}), headers=_JSON
+            "PUT", "/api/path", content=json_body({"waypoints": points}), headers=JSON_HEADERS
         )
         return body
 
@@ -259,7 +224,10 @@ class RovertwinClient:
     def set_speed(self, speed_mps: float) -> dict[str, Any]:
         """``PUT /api/speed``: the cruise speed [m/s]; answers the state."""
         body: dict[str, Any] = self._json(
-            "PUT", "/api/speed", content=_json_body({"speed_mps": float(speed_mps)}), headers=_JSON
+            "PUT",
+            "/api/speed",
+            content=json_body({"speed_mps": float(speed_mps)}),
+            headers=JSON_HEADERS,
         )
         return body
 
@@ -298,7 +266,7 @@ class RovertwinClient:
         sooner to keep going); 409 ``mission_active`` or ``fault_active``."""
         payload = {"speed_mps": float(speed_mps), "curvature_per_m": float(curvature_per_m)}
         body: dict[str, Any] = self._json(
-            "PUT", "/api/teleop", content=_json_body(payload), headers=_JSON
+            "PUT", "/api/teleop", content=json_body(payload), headers=JSON_HEADERS
         )
         return body
 
@@ -427,16 +395,3 @@ class RovertwinClient:
     def run_telemetry_csv(self, run_id: int) -> str:
         """``GET /api/runs/{id}/telemetry.csv``: a run's telemetry (rows stored so far) as CSV."""
         return self._text(f"/api/runs/{int(run_id)}/telemetry.csv")
-
-
-_JSON: Final = {"content-type": "application/json"}
-
-
-def _json_body(value: Json) -> bytes:
-    """Request JSON; a NaN or infinity is refused here (ValueError), as the server would."""
-    return json.dumps(value, allow_nan=False).encode("utf-8")
-
-
-def _segment(name: str) -> str:
-    """A URL path segment (``/`` and the like escaped)."""
-    return quote(name, safe="")
