@@ -22,62 +22,39 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from server.control.arm_modes import (  # re-exported: the scheduler's public names
+    ARM_MODE_TARGETS,
+    ARM_MODES,
+    CARRY_MODES,
+    HOLD_MODES,
+    LOSS_CHECK_MODES,
+    MODE_DONE,
+    MODE_DROP,
+    MODE_FAILED,
+    MODE_HOME,
+    MODE_OFF,
+    MODE_PICK,
+    N_WAYPOINTS,
+)
 from server.control.trapezoid import JointTrapezoid, plan_synchronized_trapezoid
 
 FloatArray = NDArray[np.float64]
 
-ARM_MODES: tuple[str, ...] = (
-    "off",
-    "home",
-    "undock",
-    "above_sample",
-    "at_sample",
-    "pick",
-    "back_up",
-    "approach_storage",
-    "storage",
-    "drop",
-    "back",
-    "pre_home",
-    "home_return",
-    "done",
-    "failed",
-)
-"""Arm mode names; the index is the numeric mode code (0 = arm phase not started)."""
 
-MODE_OFF = ARM_MODES.index("off")
-MODE_HOME = ARM_MODES.index("home")
-MODE_PICK = ARM_MODES.index("pick")
-MODE_DROP = ARM_MODES.index("drop")
-MODE_DONE = ARM_MODES.index("done")
-MODE_FAILED = ARM_MODES.index("failed")
-
-N_WAYPOINTS = 7
-"""Rows of the joint-space waypoint array: W1 home … W7 pre-home."""
-
-ARM_MODE_TARGETS: dict[int, int] = {
-    ARM_MODES.index("home"): 0,  # W1
-    ARM_MODES.index("undock"): 1,  # W2
-    ARM_MODES.index("above_sample"): 2,  # W3
-    ARM_MODES.index("at_sample"): 3,  # W4
-    ARM_MODES.index("pick"): 3,  # W4, hold until grasped
-    ARM_MODES.index("back_up"): 2,  # W3
-    ARM_MODES.index("approach_storage"): 4,  # W5
-    ARM_MODES.index("storage"): 5,  # W6
-    ARM_MODES.index("drop"): 5,  # W6, hold until released
-    ARM_MODES.index("back"): 4,  # W5
-    ARM_MODES.index("pre_home"): 6,  # W7
-    ARM_MODES.index("home_return"): 0,  # W1
-}
-"""Mode code → waypoint row index (0-based: row 0 is W1) for every moving mode."""
-
-_HOLD_MODES = frozenset({MODE_PICK, MODE_DROP})
-_CARRY_MODES = frozenset(
-    ARM_MODES.index(name) for name in ("pick", "back_up", "approach_storage", "storage")
-)
-_LOSS_CHECK_MODES = frozenset(
-    ARM_MODES.index(name) for name in ("back_up", "approach_storage", "storage")
-)
+__all__ = [
+    "ARM_MODES",
+    "ARM_MODE_TARGETS",
+    "MODE_DONE",
+    "MODE_DROP",
+    "MODE_FAILED",
+    "MODE_HOME",
+    "MODE_OFF",
+    "MODE_PICK",
+    "N_WAYPOINTS",
+    "ArmCommand",
+    "ArmScheduler",
+    "ArmSchedulerConfig",
+]
 
 
 def _positive(name: str, value: float) -> float:
@@ -308,7 +285,7 @@ class ArmScheduler:
             return self._command(self._q_hold.copy(), self._zeros.copy())
         elapsed = t - self._mode_start
         q_cmd, qd_cmd, _ = segment.sample(elapsed)
-        if self._mode in _LOSS_CHECK_MODES and not grasped:
+        if self._mode in LOSS_CHECK_MODES and not grasped:
             return self._fail(t, q_cmd, f"arm mode {self.mode_name!r}: the sample was lost")
         error = np.abs(q_meas - segment.q1)
         at_target = elapsed >= segment.duration_s and bool(
@@ -338,13 +315,13 @@ class ArmScheduler:
 
     def _timeout(self, mode: int) -> float:
         """Time allowed after the segment's planned end [s]: grasp timeout in pick and drop."""
-        if mode in _HOLD_MODES:
+        if mode in HOLD_MODES:
             return self._config.grasp_timeout_s
         return self._config.mode_timeout_s
 
     def _enter(self, mode: int, t: float, q_from: FloatArray) -> None:
         """Start ``mode`` at time t [s] with a segment from q_from [rad] to its target."""
-        min_duration = 0.0 if mode in _HOLD_MODES else self._config.min_segment_s
+        min_duration = 0.0 if mode in HOLD_MODES else self._config.min_segment_s
         self._segment = plan_synchronized_trapezoid(
             q_from, self.target(mode), self._v_max, self._a_max, min_duration_s=min_duration
         )
@@ -403,7 +380,7 @@ class ArmScheduler:
             mode_name=ARM_MODES[mode],
             q_cmd=q_cmd,
             qd_cmd=qd_cmd,
-            want_grasp=mode in _CARRY_MODES,
+            want_grasp=mode in CARRY_MODES,
             want_release=mode == MODE_DROP,
             finished=mode == MODE_DONE,
             failed=mode == MODE_FAILED,
