@@ -129,10 +129,12 @@ def cpu_seconds(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def start_server(scenario: str, port: int, db: Path) -> subprocess.Popen[bytes]:
-    """``rovertwin serve`` in real time on 127.0.0.1, its run database at ``db``."""
+def start_server(
+    scenario: str, port: int, db: Path, time_scale: float = 1.0
+) -> subprocess.Popen[bytes]:
+    """``rovertwin serve`` on 127.0.0.1 (in real time by default), its run database at ``db``."""
     command = [sys.executable, "-m", "server.cli", "serve", scenario]
-    command += ["--host", HOST, "--port", str(port), "--time-scale", "1.0"]
+    command += ["--host", HOST, "--port", str(port), "--time-scale", str(time_scale)]
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROVERTWIN_DB": str(db)}
     return subprocess.Popen(
         command, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE

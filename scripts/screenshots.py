@@ -19,21 +19,10 @@ from typing import Any
 
 import httpx
 
-from bench.api_load import HOST, free_port, stop_server
+from bench.api_load import HOST, free_port, start_server, stop_server
 from tests.browser_check import CHROMIUM_ARGS, browser_missing, chromium_path
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-def start(scenario: str, port: int, db: Path, time_scale: float) -> Any:
-    import os
-    import subprocess
-    import sys
-
-    command = [sys.executable, "-m", "server.cli", "serve", scenario, "--host", HOST]
-    command += ["--port", str(port), "--time-scale", str(time_scale)]
-    env = {**os.environ, "ROVERTWIN_DB": str(db)}
-    return subprocess.Popen(command, cwd=REPO, env=env, stdout=subprocess.DEVNULL)
 
 
 def wait(probe: Any, timeout_s: float, what: str) -> Any:
@@ -71,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     port = free_port()
     base = f"http://{HOST}:{port}"
     with tempfile.TemporaryDirectory() as tmp:
-        proc = start(args.scenario, port, Path(tmp) / "runs.db", args.time_scale)
+        proc = start_server(args.scenario, port, Path(tmp) / "runs.db", args.time_scale)
         try:
             with httpx.Client(base_url=base, timeout=10.0) as http, sync_playwright() as pw:
                 wait(lambda: http.get("/api/health").status_code == 200, 90.0, "the server")

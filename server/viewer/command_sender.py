@@ -54,7 +54,7 @@ class CommandSender:
         try:
             self._queue.put_nowait(command)
         except queue.Full:
-            self._report(f"{_label(command)}: dropped (too many commands waiting)")
+            self.report(f"{_label(command)}: dropped (too many commands waiting)")
 
     def submit_path(self, points: np.ndarray) -> None:
         """Queue a drawn path (x, y columns of ``points``) after checking it."""
@@ -62,10 +62,10 @@ class CommandSender:
             waypoints = validate_waypoints(np.asarray(points)[:, :2].tolist())
             check_on_terrain(waypoints, self.host.session.twin.grid)
         except PathError as err:
-            self._report(f"path: refused ({err})")
+            self.report(f"path: refused ({err})")
             return
         except SimUnavailableError as err:
-            self._report(f"path: not sent ({err})")
+            self.report(f"path: not sent ({err})")
             return
         self.submit(cmd.SetPath(waypoints))
 
@@ -75,9 +75,6 @@ class CommandSender:
 
     def report(self, text: str) -> None:
         """Show ``text`` as the latest outcome."""
-        self._report(text)
-
-    def _report(self, text: str) -> None:
         self.last = text
         if self.on_result is not None:
             self.on_result(text)
@@ -91,10 +88,10 @@ class CommandSender:
             try:
                 applied = self.host.session.apply(item)
             except SimUnavailableError as err:
-                self._report(f"{label}: not applied ({err})")
+                self.report(f"{label}: not applied ({err})")
                 continue
             result = applied.result
             if result.accepted:
-                self._report(f"{label}: accepted (command {applied.ticket_id})")
+                self.report(f"{label}: accepted (command {applied.ticket_id})")
             else:
-                self._report(f"{label}: refused ({result.code}: {result.message})")
+                self.report(f"{label}: refused ({result.code}: {result.message})")

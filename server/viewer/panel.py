@@ -50,7 +50,9 @@ class Panel:
             self.speed = gui.add_slider(
                 "Speed [m/s]", min=0.0, max=v_max, step=0.01, initial_value=0.0
             )
-            self.speed.on_update(self._speed_changed)
+            self.speed.on_update(
+                self._guarded(lambda: sender.submit(cmd.SetSpeed(float(self.speed.value))))
+            )
         with gui.add_folder("Path"):
             self.drawing = gui.add_checkbox("Draw on terrain", initial_value=False)
             self.drawing.on_update(lambda _e: draft.set_drawing(self.drawing.value))
@@ -80,9 +82,6 @@ class Panel:
 
     def _submitter(self, make: Callable[[], cmd.Command]) -> Callable[[viser.GuiEvent[Any]], None]:
         return self._guarded(lambda: self.sender.submit(make()))
-
-    def _speed_changed(self, event: viser.GuiEvent[Any]) -> None:
-        self._guarded(lambda: self.sender.submit(cmd.SetSpeed(float(self.speed.value))))(event)
 
     def refresh(self, snap: Snapshot, viewers: int) -> None:
         """Show the twin's state (call from the viewer thread)."""
