@@ -171,11 +171,6 @@ class ArmPhase:
         return self._estimate
 
     @property
-    def has_reading(self) -> bool:
-        """The camera has been read since the arm phase was set up."""
-        return self._estimate is not None
-
-    @property
     def sample_estimate(self) -> FloatArray:
         """The filtered sample position in the arm-base frame [m] (a copy)."""
         if self._estimate is None:

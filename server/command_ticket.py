@@ -22,7 +22,8 @@ class CommandResult:
     accepted: bool
     code: str | None = None
     """Why it was refused: ``mission_active``, ``not_driving``, ``not_paused``,
-    ``not_active``, ``rover_moving``, ``arm_busy``."""
+    ``not_active``, ``rover_moving``, ``rover_settling``, ``arm_busy``, ``no_sample``,
+    ``fault_active``."""
     message: str = ""
 
 

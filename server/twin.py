@@ -194,8 +194,8 @@ class Twin(TwinBase):
             self._still_since = s.t
         elif s.t - self._still_since >= REST_TIME_S:
             self._still_since = None
-            if self.sample_xy is None:
-                self._mode = Mode.DONE  # nothing to pick: the mission ends at the goal
+            if self.sample_xy is None or self.sample_stored():
+                self._mode = Mode.DONE  # nothing (left) to pick: the mission ends at the goal
             else:
                 self._begin_arm(s.t)
         self.drive.hold()
@@ -332,7 +332,11 @@ class Twin(TwinBase):
             return refused("arm_busy", "the arm has already run in this mission; reset first")
         if self.sample_xy is None:
             return refused("no_sample", "this scenario has no sample to pick")
-        if not self.arm.has_reading:  # asked before the first step since placement: look now
-            self.arm.observe(self.sim.read()[1].camera_pos)
+        settling = REST_TIME_S - (self.sim.time - self.placed_at_s)
+        if settling > 0.0:  # the arm base still moves by a cm: the camera would mislead the IK
+            return refused(
+                "rover_settling",
+                f"the rover is settling after its placement; ask again in {settling:.1f} s",
+            )
         self._begin_arm(self.sim.time)
         return ACCEPTED

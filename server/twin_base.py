@@ -195,6 +195,9 @@ class TwinBase:
     def _place_at_start(self) -> None:
         x, y, yaw = start_pose(self.scenario, self._path, self._path_from_user)
         self.sim.place(x, y, yaw, self.sample_xy)
+        self.placed_at_s = self.sim.time
+        """When the rover was last placed [s of sim time]: it settles on its suspension and
+        the arm servo takes hold during the next second."""
         self.arm = ArmPhase(self.kinematics, self.scenario.arm, self.dt)
         self.servo.reset()
         self._arm_hold = self.arm_home_q.copy()

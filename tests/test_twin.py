@@ -131,23 +131,59 @@ def test_reset_returns_exactly_to_the_placed_state(twin: Twin, drive_steps: int)
         assert twin.snapshot[key] == pytest.approx(placed[key], abs=1e-9), key
 
 
-def test_pickup_asked_before_the_first_step_plans_from_a_fresh_reading(
+def test_pickup_waits_until_the_placed_rover_has_settled(
     tmp_path_factory: pytest.TempPathFactory,
 ) -> None:
-    """A pickup drained in the very first step after placement (no camera reading yet) starts
-    the arm phase instead of failing the step."""
+    """Straight after placement (start, or a reset) a pickup is refused with
+    ``rover_settling`` (the arm base still moves by a centimetre, enough to miss the grasp);
+    the step goes on; once settled the same pickup stores the sample."""
     from server.scenario import load_scenario
     from tests.browser.conftest import browser_scenario
 
     twin = Twin(load_scenario(str(browser_scenario(tmp_path_factory.mktemp("pick")))))
+    for first in (True, False):
+        ticket = twin.submit(cmd.StartPickup())
+        twin.step()
+        result = ticket.wait(0.0)
+        assert result is not None and result.code == "rover_settling"
+        assert twin.mode is Mode.IDLE
+        if first:
+            twin.submit(cmd.ResetMission())  # and again straight after a reset
+            twin.step()
+    while twin.sim.time - twin.placed_at_s < 1.0:
+        twin.step()
     ticket = twin.submit(cmd.StartPickup())
     twin.step()
     result = ticket.wait(0.0)
-    assert result is not None and result.accepted
-    assert twin.mode is Mode.ARM and twin.arm.plan is not None
-    twin.submit(cmd.ResetMission())
-    twin.step()
-    ticket = twin.submit(cmd.StartPickup())  # again straight after a reset
-    twin.step()
-    result = ticket.wait(0.0)
     assert result is not None and result.accepted and twin.mode is Mode.ARM
+    while twin.mode is Mode.ARM:
+        twin.step()
+    assert twin.mode is Mode.DONE and twin.sample_stored()
+
+
+def test_a_new_mission_after_the_sample_is_stored_ends_at_the_goal(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """Start again once the sample is in the bin: the rover drives, stops, and the mission is
+    done without a second arm phase (nothing is left to pick)."""
+    from server.scenario import load_scenario
+    from tests.browser.conftest import browser_scenario
+
+    twin = Twin(load_scenario(str(browser_scenario(tmp_path_factory.mktemp("again")))))
+    while twin.sim.time - twin.placed_at_s < 1.0:  # settled
+        twin.step()
+    twin.submit(cmd.StartPickup())
+    while twin.mode not in (Mode.DONE, Mode.FAILED) and twin.sim.time < 150.0:
+        twin.step()
+    assert twin.mode is Mode.DONE and twin.sample_stored()
+    ticket = twin.submit(cmd.StartMission())
+    modes = set()
+    while twin.sim.time < 250.0:
+        twin.step()
+        modes.add(twin.mode)
+        if twin.mode is Mode.DONE:
+            break
+    result = ticket.wait(0.0)
+    assert result is not None and result.accepted
+    assert Mode.DRIVING in modes and Mode.ARM not in modes
+    assert twin.mode is Mode.DONE and twin.sample_stored()

@@ -21,7 +21,8 @@ router = APIRouter(prefix="/api", tags=["mission"])
 
 _COMMAND_RESPONSES = responses(409, 503)
 """409 codes: `mission_active`, `not_driving`, `not_paused`, `not_active`, `rover_moving`,
-`arm_busy`, `no_sample`, `fault_active` (a latched fault refuses every motion command)."""
+`rover_settling`, `arm_busy`, `no_sample`, `fault_active` (a latched fault refuses every
+motion command)."""
 
 
 def run_command(session: Session, command: cmd.Command, *, shown: bool = True) -> CommandAccepted:
@@ -70,7 +71,8 @@ def reset(session: SessionDep) -> CommandAccepted:
 
 @router.post("/arm/pickup", response_model=CommandAccepted, responses=_COMMAND_RESPONSES)
 def pickup(session: SessionDep) -> CommandAccepted:
-    """Run the arm sequence now (409 `rover_moving`, `arm_busy` or `no_sample`)."""
+    """Run the arm sequence now (409 `rover_moving`, `rover_settling` in the first second
+    after the rover was placed or reset, `arm_busy` or `no_sample`)."""
     return run_command(session, cmd.StartPickup())
 
 

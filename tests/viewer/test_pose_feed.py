@@ -64,6 +64,8 @@ def test_arm_waypoints_are_shown_in_the_world_once_planned(pickup_twin: Twin) ->
     feed = feed_for(twin)
     feed.capture(twin)
     assert feed.arm_waypoints is None
+    while twin.sim.time - twin.placed_at_s < 1.0:  # a placed rover settles first
+        twin.step()
     twin.submit(cmd.StartPickup())
     for _ in range(80):
         twin.step()
