@@ -104,7 +104,7 @@ FIGURES: Final[tuple[Figure, ...]] = (
         "headless_speed",
         "ratio",
         key("path1_drive_loop_over_physics_ratio"),
-        Target("<=", 1.15),
+        Target("<=", 1.10),
         digits=3,
     ),
     Figure(
@@ -112,7 +112,7 @@ FIGURES: Final[tuple[Figure, ...]] = (
         "headless_speed",
         "ratio",
         key("path1_mission_loop_over_physics_ratio"),
-        Target("<=", 1.15),
+        Target("<=", 1.10),
         digits=3,
     ),
     Figure(

@@ -2,12 +2,13 @@
 
 For each case (the path-1 and path-2 drives alone, and the whole path-1 mission with the
 arm phase), runs the full twin loop (sense → control → gate → setpoints → record → physics),
-then replays the recorded controls (the motor drives' setpoints, one row a control period)
-through the physics alone (``RoverSim.advance``: one ``mj_step`` call per period with the
-model's contact-set refresh; the joint loops run inside it) from the same settled start. The
-two are run alternately, best of ``--repeats`` each, and printed as ratios measured in this
-one run. The replay does not switch the grasp welds, so its arm phase is physics of the same
-cost, not the same motion.
+and beside it replays the recorded controls (the motor drives' setpoints, one row a control
+period) through the physics alone (``RoverSim.advance``: one ``mj_step`` call per period
+with the model's contact-set refresh; the joint loops run inside it) from the same settled
+start. The two take turns every second of sim time (``CHUNK_PERIODS``), so a shared host's
+slow spells weigh on both alike; best of ``--repeats`` each, printed as ratios measured in
+this one run. The replay does not switch the grasp welds, so its arm phase is physics of the
+same cost, not the same motion.
 
     python -m bench.headless_speed [--repeats 3] [--quick] [--clock wall|cpu] [--json PATH]
 
@@ -24,6 +25,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,19 +40,75 @@ CLOCKS: dict[str, Callable[[], float]] = {"wall": time.perf_counter, "cpu": time
 """The clocks a run can be timed with [s]: the wall clock, or this process's CPU time."""
 
 
-def replay_physics(
-    scenario: Scenario,
-    controls: NDArray[np.float64],
-    clock: Callable[[], float] = time.perf_counter,
-) -> float:
-    """Time [s] of stepping the physics alone with recorded controls (one row a period)."""
-    sim = Twin(scenario).sim
-    ctrl = sim.data.ctrl
+CHUNK_PERIODS = 25
+"""Control periods of the full loop between two turns of the physics alone (1 s of sim
+time at 25 Hz): each turn lasts tens of milliseconds, so each keeps its own MjData in cache
+through its turn, and a shared host's slow spells (which last seconds) fall on both alike."""
+
+
+class PhysicsAlone:
+    """The same model stepped with the loop's recorded controls (one row a period) through
+    ``RoverSim.advance`` alone, from the same settled start, timed in turns."""
+
+    def __init__(self, scenario: Scenario, clock: Callable[[], float]) -> None:
+        self.sim = Twin(scenario).sim
+        self.clock = clock
+        self.pending: list[NDArray[np.float64]] = []
+        self.seconds = 0.0
+        """Time [s] spent stepping so far."""
+        self.periods = 0
+        """Control periods stepped so far."""
+
+    def run_pending(self) -> None:
+        """Step the rows recorded since the last turn."""
+        sim, ctrl = self.sim, self.sim.data.ctrl
+        t0 = self.clock()
+        for row in self.pending:
+            ctrl[:] = row
+            sim.advance()
+        self.seconds += self.clock() - t0
+        self.periods += len(self.pending)
+        self.pending.clear()
+
+
+class Turns(NamedTuple):
+    """What one interleaved run measured."""
+
+    loop_s: float
+    """The full loop's time [s]."""
+    alone_s: float
+    """The physics' alone [s]."""
+    sim_s: float
+    """The simulated time of the mission [s]."""
+    periods: int
+    """Control periods the loop ran."""
+    alone_periods: int
+    """Control periods the physics alone stepped (the same, once the run is over)."""
+
+
+def interleaved_run(scenario: Scenario, clock: Callable[[], float] = time.perf_counter) -> Turns:
+    """One headless mission and the physics alone, alternating every ``CHUNK_PERIODS``.
+
+    The loop's time is the run's minus what the benchmark does in its ``on_step`` (the
+    copy of each period's controls and the physics' turns)."""
+    twin = Twin(scenario)
+    alone = PhysicsAlone(scenario, clock)
+    outside = [0.0]
+    periods = [0]
+
+    def on_step(t: Twin) -> None:
+        t0 = clock()
+        periods[0] += 1
+        alone.pending.append(t.sim.data.ctrl.copy())
+        if len(alone.pending) >= CHUNK_PERIODS:
+            alone.run_pending()
+        outside[0] += clock() - t0
+
     t0 = clock()
-    for row in controls:
-        ctrl[:] = row
-        sim.advance()
-    return clock() - t0
+    result = run_headless(twin, on_step=on_step)
+    loop_s = clock() - t0 - outside[0]
+    alone.run_pending()
+    return Turns(loop_s, alone.seconds, result.sim_time_s, periods[0], alone.periods)
 
 
 def measure(
@@ -60,14 +118,10 @@ def measure(
     full, bare = [], []
     sim_s = 0.0
     for _ in range(repeats):
-        twin = Twin(scenario)
-        controls: list[NDArray[np.float64]] = []
-        t0 = clock()
-        result = run_headless(twin, on_step=_recorder(controls))
-        loop_s = clock() - t0
-        sim_s = result.sim_time_s
-        full.append(loop_s - _recording_cost(len(controls), twin, clock))
-        bare.append(replay_physics(scenario, np.array(controls), clock))
+        turns = interleaved_run(scenario, clock)
+        full.append(turns.loop_s)
+        bare.append(turns.alone_s)
+        sim_s = turns.sim_s
     return {
         "sim_s": sim_s,
         "wall_s": min(full),
@@ -75,24 +129,6 @@ def measure(
         "bare_wall_s": min(bare),
         "ratio": min(full) / min(bare),
     }
-
-
-def _recorder(store: list[NDArray[np.float64]]) -> Callable[[Twin], None]:
-    """An ``on_step`` that keeps each period's controls."""
-
-    def record(t: Twin) -> None:
-        store.append(t.sim.data.ctrl.copy())
-
-    return record
-
-
-def _recording_cost(n: int, twin: Twin, clock: Callable[[], float] = time.perf_counter) -> float:
-    """Time [s] of the benchmark's own ``n`` control copies (not the loop's)."""
-    store: list[NDArray[np.float64]] = []
-    t0 = clock()
-    for _ in range(n):
-        store.append(twin.sim.data.ctrl.copy())
-    return clock() - t0
 
 
 def cases() -> dict[str, Scenario]:
@@ -141,7 +177,7 @@ def main(argv: list[str] | None = None) -> None:
             f"{name:<15}{m['sim_s']:>9.1f}{m['wall_s']:>10.2f}{m['rtf']:>8.1f}"
             f"{m['bare_wall_s']:>18.2f}{m['ratio']:>16.3f}"
         )
-    print("targets: RTF >= 20 (path 1 drive), >= 15 (whole mission); loop / physics <= 1.15")
+    print("targets: RTF >= 20 (path 1 drive), >= 15 (whole mission); loop / physics <= 1.10")
     if args.json:
         write_json(args.json, figures)
 
