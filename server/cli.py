@@ -28,7 +28,7 @@ from tqdm import tqdm
 
 from server.config.scenario import MissionSettings
 from server.config.scenario_loader import ScenarioError, load_scenario
-from server.config.settings import SettingsError
+from server.config.settings import MAX_CAMPAIGN_WORKERS, SettingsError
 from server.control.drive_controller import STOPPED_SPEED_MPS
 from server.path_files import PathError, load_path_file
 from server.report.video import StateRecorder, VideoUnavailableError, render_video
@@ -56,9 +56,13 @@ def _speed(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite speed >= 0 m/s, got {text!r}")
-    return value + 0.0  # -0.0 is 0
+    if not math.isfinite(value) or value < STOPPED_SPEED_MPS:
+        # Slower, the rover counts as standing: the run would only wait for its time limit.
+        raise argparse.ArgumentTypeError(
+            f"must be a finite speed >= {STOPPED_SPEED_MPS:g} m/s (slower counts as"
+            f" standing), got {text!r}"
+        )
+    return value
 
 
 class _Parser(argparse.ArgumentParser):
@@ -123,7 +127,8 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument(
         "--workers",
         type=_count,
-        help="local worker processes (default: cores - 1; 0: in this process, one by one)",
+        help="local worker processes, at most one per run (default: cores - 1; 0: in this"
+        " process, one by one)",
     )
     campaign.add_argument(
         "--scheduler", help="a Dask scheduler tcp://HOST:PORT (default: $ROVERTWIN_DASK_SCHEDULER)"
@@ -140,8 +145,8 @@ def _count(text: str) -> int:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 0 <= value <= 1024:
-        raise argparse.ArgumentTypeError(f"must be in 0..1024, got {text!r}")
+    if not 0 <= value <= MAX_CAMPAIGN_WORKERS:
+        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_CAMPAIGN_WORKERS}, got {text!r}")
     return value
 
 
@@ -179,12 +184,18 @@ def _campaign(args: argparse.Namespace) -> int:
             if rate is not None
             else ""
         )
-        + f"; {outcome.executed} run now on {s['workers']} worker(s) in {s['wall_time_s']:.1f} s"
+        + f"; {_plural(outcome.executed, 'run')} now on {_plural(s['workers'], 'worker')}"
+        + f" in {s['wall_time_s']:.1f} s"
     )
     for reason, n in s["failures"].items():
         print(f"  {n} x {reason}")
     print(f"results in {out}")
     return EXIT_OK
+
+
+def _plural(n: int, noun: str) -> str:
+    """``1 run``, ``2 runs``, ``0 runs``."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _campaign_report(args: argparse.Namespace) -> int:

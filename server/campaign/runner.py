@@ -34,6 +34,7 @@ from server.campaign.results import ResultsDir
 from server.campaign.spec import CampaignSpec
 from server.campaign.summary import summarize
 from server.campaign.worker import RunTask, execute_run, warm_up
+from server.config.setting_types import checked_scheduler_address
 
 SCHEDULER_ENV = "ROVERTWIN_DASK_SCHEDULER"
 """A Dask scheduler's address (``tcp://HOST:PORT``) to run campaigns on."""
@@ -59,8 +60,23 @@ def default_workers() -> int:
 
 
 def scheduler_address(given: str | None) -> str | None:
-    """The scheduler to use: ``given``, else ``ROVERTWIN_DASK_SCHEDULER``, else None."""
-    return given or os.environ.get(SCHEDULER_ENV) or None
+    """The scheduler to use: ``given``, else ``ROVERTWIN_DASK_SCHEDULER``, else None.
+
+    ClusterError when the address is not ``tcp://HOST:PORT`` (or ``tls://``)."""
+    value = given or os.environ.get(SCHEDULER_ENV) or None
+    try:
+        return checked_scheduler_address(value)
+    except ValueError as err:
+        source = "--scheduler" if given else SCHEDULER_ENV
+        raise ClusterError(f"{source}: {err}") from None
+
+
+def local_workers(asked: int | None, runs: int) -> int:
+    """Worker processes of a local cluster: ``asked`` (default ``default_workers()``), never
+    more than the runs to do (a worker without a run would only cost its start-up); 0 runs
+    in this process."""
+    n = default_workers() if asked is None else asked
+    return n if n == 0 else max(1, min(n, runs))
 
 
 @dataclass
@@ -92,14 +108,14 @@ def run_campaign(
     another thread) stops the campaign: running missions stop, finished ones stay.
     Raises ResultsError (folder) before any run.
     """
+    address = scheduler_address(scheduler)  # a bad address refused before the folder is made
     results = ResultsDir(out_dir)
     records = results.check(spec.to_json(), resume=resume)
     done = {int(r["index"]) for r in records}
     todo = [p for p in plan_runs(spec) if p.index not in done]
     token = f"rovertwin-campaign-{uuid.uuid4().hex[:12]}"
-    address = scheduler_address(scheduler)
-    n_workers = workers if workers is not None else default_workers()
     local = address is None
+    n_workers = local_workers(workers, len(todo)) if local else (workers or default_workers())
     tasks = [
         RunTask(
             p.index,

@@ -114,8 +114,10 @@ def _network(value: str) -> str:
     return value
 
 
-def _scheduler(value: str | None) -> str | None:
-    """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``), or None."""
+def checked_scheduler_address(value: str | None) -> str | None:
+    """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``), or None (blank);
+    ValueError naming what is wrong otherwise. The one check of the server's setting and of
+    ``rovertwin campaign --scheduler``."""
     if value is None or not value.strip():
         return None
     scheme, sep, rest = value.strip().partition("://")
@@ -157,5 +159,5 @@ HostText = Annotated[Text, AfterValidator(_host)]
 """A listening address: text without spaces."""
 Secret = Annotated[str | None, BeforeValidator(_secret)]
 """The access token (printable ASCII, no spaces), or None."""
-SchedulerAddress = Annotated[str | None, AfterValidator(_scheduler)]
+SchedulerAddress = Annotated[str | None, AfterValidator(checked_scheduler_address)]
 """A Dask scheduler address, or None."""

@@ -40,6 +40,9 @@ ENV_PREFIX: Final = "ROVERTWIN_"
 
 MIB: Final = 2**20
 
+MAX_CAMPAIGN_WORKERS: Final = 256
+"""Most local worker processes a campaign may start (the server's and the CLI's)."""
+
 
 class SettingsError(ValueError):
     """A setting that cannot be used; ``name`` is the setting's name (``port``)."""
@@ -155,7 +158,7 @@ class Settings(BaseSettings):
     campaign_workers: Int = Field(
         default=1,
         ge=1,
-        le=256,
+        le=MAX_CAMPAIGN_WORKERS,
         description="Local worker processes for the server's campaigns (niced; one leaves the"
         " live twin a core) [1]",
     )

@@ -151,3 +151,46 @@ def test_an_unreachable_scheduler_is_one_line_and_leaves_no_folder(
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "cannot reach the scheduler" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("address", ["foo", "tcp://host", "http://127.0.0.1:8786", "tcp://h:0"])
+@pytest.mark.parametrize("given", ["flag", "environment"])
+def test_a_malformed_scheduler_address_is_one_line_and_leaves_no_folder(
+    short_scenario: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    address: str,
+    given: str,
+) -> None:
+    spec = write_spec(tmp_path, sweep(short_scenario))
+    out = tmp_path / "out"
+    argv = ["campaign", str(spec), "--out", str(out), "--quiet"]
+    if given == "flag":
+        argv += ["--scheduler", address]
+    else:
+        monkeypatch.setenv("ROVERTWIN_DASK_SCHEDULER", address)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    source = "--scheduler" if given == "flag" else "ROVERTWIN_DASK_SCHEDULER"
+    assert len(err.splitlines()) == 1 and err.startswith(f"rovertwin: error: {source}: "), err
+    assert not out.exists()
+
+
+def test_a_local_cluster_starts_no_more_workers_than_runs(
+    short_scenario: Path, tmp_path: Path
+) -> None:
+    doc = sweep(short_scenario)
+    outcome = run_campaign(parse_spec(doc), tmp_path / "out", workers=64, progress=False)
+    assert outcome.summary["workers"] == 4  # one per run of the 2 × 2 grid
+    assert [r["status"] for r in outcome.records] == ["succeeded"] * 4
+
+
+def test_more_local_workers_than_the_server_allows_are_refused(
+    short_scenario: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = write_spec(tmp_path, sweep(short_scenario))
+    argv = ["campaign", str(spec), "--out", str(tmp_path / "out"), "--workers", "257"]
+    assert main([*argv, "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "0..256" in err, err
