@@ -162,7 +162,7 @@ def test_bad_sample(capsys: pytest.CaptureFixture[str], sample: str) -> None:
     assert "sample" in one_line_error(capsys)
 
 
-@pytest.mark.parametrize("speed", ["nan", "inf", "-0.1", "fast", "5"])
+@pytest.mark.parametrize("speed", ["nan", "inf", "-0.1", "fast", "5", "0", "-0", "0.04"])
 def test_bad_speed(capsys: pytest.CaptureFixture[str], speed: str) -> None:
     assert main(["run", "path1", "--speed", speed]) == 2
     assert "speed" in one_line_error(capsys)

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from server.config.scenario import Scenario
-from server.session.runner import RealTimeRunner
+from server.session.report_folder import run_metrics
+from server.session.runner import RealTimeRunner, run_headless
 from server.twin import commands as cmd
 from server.twin.command_ticket import ACCEPTED
+from server.twin.mission_modes import Mode
 from server.twin.twin import Twin
 from tests.conftest import plane_grid
 
@@ -88,3 +90,21 @@ def test_the_real_time_factor_stays_positive_across_a_reset(twin: Twin) -> None:
         assert min(factors) > 0.0
     finally:
         runner.stop()
+
+
+def test_a_headless_run_cut_short_by_its_limit_says_so(twin: Twin) -> None:
+    result = run_headless(twin, max_sim_time_s=2.0)
+    assert result.mode is Mode.DRIVING
+    assert result.stop_reason == (
+        "the run's limit of 2 s of simulated time passed with the mission still driving"
+    )
+    metrics = run_metrics(twin, result)
+    assert metrics["failure_reason"] == result.stop_reason
+    assert metrics["mission_success"] is False
+
+
+def test_a_headless_run_that_ends_its_mission_has_no_stop_reason(twin: Twin) -> None:
+    result = run_headless(twin)
+    assert result.mode is Mode.DONE
+    assert result.stop_reason is None
+    assert run_metrics(twin, result)["failure_reason"] is None

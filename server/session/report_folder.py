@@ -38,7 +38,7 @@ def run_metrics(twin: Twin, result: HeadlessResult) -> dict[str, Any]:
         sample_wanted=twin.sample_xy is not None and not twin.scenario.mission.drive_only,
         speed_set_mps=twin.snapshot.speed_set_mps,
         warnings=twin.warnings,
-        failure_reason=twin.failure_reason,
+        failure_reason=twin.failure_reason or result.stop_reason,
         stall_torques=tuple(float(v) for v in twin.sim.drives.motors.stall),
         weight_n=twin.sim.weight_n,
     )

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -29,6 +30,18 @@ class HeadlessResult:
     sim_time_s: float
     wall_time_s: float
     steps: int
+    limit_s: float = math.inf
+    """The run's limit of simulated time [s] (``run_headless``'s ``max_sim_time_s``)."""
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why the run ended before its mission did (its limit passed), else None."""
+        if self.mode in FINAL_MODES:
+            return None
+        return (
+            f"the run's limit of {self.limit_s:.0f} s of simulated time passed with the mission"
+            f" still {self.mode.value}"
+        )
 
     @property
     def real_time_factor(self) -> float:
@@ -67,7 +80,7 @@ def run_headless(
         if twin.mode in FINAL_MODES or t - t_start >= limit:
             break
     wall = time.perf_counter() - wall0
-    return HeadlessResult(twin.mode, twin.sim.time - t_start, wall, steps)
+    return HeadlessResult(twin.mode, twin.sim.time - t_start, wall, steps, limit)
 
 
 class RealTimeRunner:
