@@ -198,6 +198,7 @@ def test_overrides_replace_the_files_values() -> None:
         ({"arm.home_seed_deg": [0.0, 400.0]}, "arm.home_seed_deg.1: 400 is outside [-360, 360]"),
         ({"arm.waypoints.home.xyz_m": [0.0, 0.0]}, "arm.waypoints.home.xyz_m: expected 3 values"),
         ({"path.file": "nope.csv"}, "path.file: file not found: nope.csv"),
+        ({"path.file": "paths/nope.csv"}, "path.file: file not found: paths/nope.csv"),
     ],
 )
 def test_bad_overrides_are_refused_like_bad_files(

@@ -181,7 +181,8 @@ def validation_body(errors: Sequence[Any]) -> ErrorBody:
         code = "missing_body" if kind == "missing" else code
         return ErrorBody(code=code, message=message, field=None)
     text = "unknown field" if kind == "extra_forbidden" else _in_our_words(first, field)
-    more = f" (and {len(errors) - 1} more problems)" if len(errors) > 1 else ""
+    others = len(errors) - 1
+    more = f" (and {others} more problem{'s' if others > 1 else ''})" if others else ""
     message = f"{field}: {text}{more}" if field else f"{text}{more}"
     return ErrorBody(code=code, message=message, field=field)
 

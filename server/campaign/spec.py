@@ -126,17 +126,18 @@ class CampaignSpec:
 
 
 def load_spec(path: Path) -> CampaignSpec:
-    """Read and validate a spec file (TOML, or JSON by its ``.json`` suffix)."""
+    """Read and validate a spec file (TOML, or JSON by its ``.json`` suffix). Messages do
+    not repeat the file's name: the caller names it."""
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as err:
-        raise SpecError(f"{path}: cannot read: {err.strerror}", "spec") from None
+        raise SpecError(f"cannot read: {err.strerror}", "spec") from None
     try:
         doc = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
     except (ValueError, UnicodeDecodeError) as err:
-        raise SpecError(f"{path.name}: not valid TOML/JSON: {err}", "spec") from None
+        raise SpecError(f"not valid TOML/JSON: {err}", "spec") from None
     if not isinstance(doc, dict):
-        raise SpecError(f"{path.name}: expected a table", "spec")
+        raise SpecError("expected a table", "spec")
     return parse_spec(doc, base=path.resolve().parent)
 
 

@@ -192,7 +192,7 @@ def _file(base: Path, key: str, name: str) -> Path:
     """A file named relative to the scenario's folder; it must exist."""
     path = (base / name).resolve()
     if not path.is_file():
-        raise ScenarioError(f"{key}: file not found: {path.name}", key)
+        raise ScenarioError(f"{key}: file not found: {name}", key)  # as written, its folder too
     return path
 
 

@@ -268,8 +268,10 @@ def explain(error: ErrorDetails, keys: Mapping[str, KeyInfo], secret: bool = Fal
     if kind == "finite_number":
         return f"must be finite, got {shown}"
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        where = info.range_text if info is not None and info.bounded else _one_bound(ctx)
-        return f"{shown} is outside {where}"
+        if info is not None and info.bounded:
+            return f"{shown} is outside {info.range_text}"
+        bound = _one_bound(ctx)
+        return f"must be {bound}" if secret else f"must be {bound}, got {shown}"
     if kind in ("model_type", "model_attributes_type", "dict_type"):
         return "expected a table"
     if kind in ("too_short", "too_long"):
@@ -298,10 +300,11 @@ def explain(error: ErrorDetails, keys: Mapping[str, KeyInfo], secret: bool = Fal
 
 
 def _one_bound(ctx: Mapping[str, Any]) -> str:
+    """``≥ 0``, ``< 5`` …: the bound pydantic reports (``within range`` without one)."""
     for name, text in (("ge", "≥ {}"), ("gt", "> {}"), ("le", "≤ {}"), ("lt", "< {}")):
         if name in ctx:
-            return "the range " + text.format(f"{ctx[name]:g}")
-    return "its range"
+            return text.format(f"{ctx[name]:g}")
+    return "within range"
 
 
 def degree_default(rad: float) -> float:

@@ -60,7 +60,7 @@ class CommandApplier:
                 control.speed_set_mps = v
             case cmd.StartMission():
                 if not mission.allows(Event.START):
-                    return refused("mission_active", f"a mission is already {mode.value}")
+                    return refused("mission_active", f"a mission is already on (mode {mode.value})")
                 refusal = self._start_refusal()
                 if refusal is not None:
                     return refusal

@@ -41,7 +41,7 @@ def test_health_and_a_mission_over_http(live_server: str) -> None:
         assert refused.status_code == 409
         assert strict_json(refused) == {
             "code": "mission_active",
-            "message": "a mission is already driving",
+            "message": "a mission is already on (mode driving)",
             "field": None,
         }
         bad = http.put(

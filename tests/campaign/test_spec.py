@@ -150,3 +150,19 @@ def test_the_cli_refuses_a_spec_that_is_not_toml(
     assert main(["campaign", str(spec), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "not valid TOML" in err
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [(None, "cannot read: No such file or directory"), ("name = \n", "not valid TOML/JSON: ")],
+)
+def test_the_cli_names_a_spec_file_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str | None, message: str
+) -> None:
+    spec = tmp_path / "c1.toml"
+    if content is not None:
+        spec.write_text(content, encoding="utf-8")
+    assert main(["campaign", str(spec), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"rovertwin: error: {spec}: {message}"), err
+    assert err.count("c1.toml") == 1, err
