@@ -1,7 +1,8 @@
 """MATLAB ``.mat`` path files, read with ``scipy.io.loadmat``.
 
 A path is a struct with fields x and y or an N x 2 / N x 3 numeric matrix; ``FILE.mat:NAME``
-chooses the variable.  Every MAT v5 file is checked by
+chooses the variable. A file without either that holds numeric vectors ``x`` and ``y``
+(MATLAB's ``save f.mat x y``) is the path of those two.  Every MAT v5 file is checked by
 :class:`~server.path_files.mat5_guard.Mat5Scanner` before scipy reads it.  MATLAB logical
 arrays count as booleans, not numbers.
 """
@@ -65,6 +66,8 @@ def load_mat(data: bytes, where: str, name: str | None, max_bytes: int) -> NDArr
             raise PathError(f"{where}: is not a readable MAT-file ({exc})", "file") from None
     variables = _loadmat(data, where)
     _mark_logical(variables, logical)
+    if name is None and not _path_variables(variables) and _has_xy_vectors(variables):
+        return validated(_xy_columns(variables["x"], variables["y"], where), where)
     if name is None:
         name = _choose_variable(variables, where)
     elif name not in variables:
@@ -142,9 +145,24 @@ def _choose_variable(variables: dict[str, Any], where: str) -> str:
         )
     listed = ", ".join(variables) if variables else "none"
     raise PathError(
-        f"{where}: holds no path: expected a struct with fields x and y or an N x 2 / N x 3 "
-        f"numeric matrix (variables: {listed})",
+        f"{where}: holds no path: expected a struct with fields x and y, an N x 2 / N x 3 "
+        f"numeric matrix, or numeric vectors x and y (variables: {listed})",
         "file",
+    )
+
+
+def _has_xy_vectors(variables: dict[str, Any]) -> bool:
+    """The file holds variables ``x`` and ``y`` that are numeric vectors (MATLAB's
+    ``save f.mat x y``)."""
+    return all(_is_numeric_vector(variables.get(axis)) for axis in ("x", "y"))
+
+
+def _is_numeric_vector(value: Any) -> bool:
+    return (
+        isinstance(value, np.ndarray)
+        and value.dtype.kind in "iuf"
+        and value.size > 0
+        and (value.ndim == 1 or (value.ndim == 2 and min(value.shape) == 1))
     )
 
 
@@ -181,11 +199,7 @@ def _mat_points(value: Any, where: str) -> NDArray[Any]:
             if axis not in fields:
                 listed = ", ".join(fields) or "none"
                 raise PathError(f"{where}: struct has no field {axis!r} (fields: {listed})", "file")
-        x = _mat_vector(fields["x"], where, "x")
-        y = _mat_vector(fields["y"], where, "y")
-        if x.size != y.size:
-            raise PathError(f"{where}: x has {x.size} values but y has {y.size}", "waypoints")
-        return np.column_stack((x, y))
+        return _xy_columns(fields["x"], fields["y"], where)
     matrix = _numeric_matrix(value)
     if matrix is None:
         raise PathError(
@@ -194,6 +208,15 @@ def _mat_points(value: Any, where: str) -> NDArray[Any]:
             "file",
         )
     return matrix
+
+
+def _xy_columns(x_value: Any, y_value: Any, where: str) -> NDArray[Any]:
+    """The waypoint rows of two vectors x and y (a struct's fields or two variables)."""
+    x = _mat_vector(x_value, where, "x")
+    y = _mat_vector(y_value, where, "y")
+    if x.size != y.size:
+        raise PathError(f"{where}: x has {x.size} values but y has {y.size}", "waypoints")
+    return np.column_stack((x, y))
 
 
 def _struct_fields(value: Any) -> dict[str, Any] | None:

@@ -203,3 +203,39 @@ def test_module_never_leaks_warnings(tmp_path: Path, seed_mat: Path) -> None:
     path = write(tmp_path / "dup.mat", doubled)
     err = raises_path_error(path, "holds several paths")
     assert err.field == "file"
+
+
+class TestMatXYVariables:
+    """MATLAB's ``save f.mat x y``: the path is the two vectors."""
+
+    @pytest.mark.parametrize("shape", [(1, -1), (-1, 1)])
+    def test_x_and_y_vectors_are_the_path(self, tmp_path: Path, shape: tuple[int, int]) -> None:
+        x = np.array([0.0, 1.0, 1.0, 0.0]).reshape(shape)
+        y = np.array([0.0, 0.0, 1.0, 1.0]).reshape(shape)
+        path = savemat(tmp_path / "xy.mat", {"x": x, "y": y, "speed": 0.3})
+        np.testing.assert_array_equal(load_path_file(path), SQUARE)
+
+    def test_x_and_y_of_different_lengths_are_refused(self, tmp_path: Path) -> None:
+        path = savemat(tmp_path / "xy.mat", {"x": np.array([[0.0, 1.0, 2.0]]), "y": np.zeros(2)})
+        err = raises_path_error(path, "x has 3 values but y has 2")
+        assert err.field == "waypoints"
+
+    def test_non_finite_x_is_refused(self, tmp_path: Path) -> None:
+        x = np.array([[0.0, np.nan, 2.0]])
+        path = savemat(tmp_path / "xy.mat", {"x": x, "y": np.zeros((1, 3))})
+        raises_path_error(path, "finite")
+
+    def test_a_path_variable_wins_over_x_and_y(self, tmp_path: Path) -> None:
+        path = savemat(
+            tmp_path / "xy.mat",
+            {
+                "rover_path1": rover_struct("rover_path1", [0, 1, 1, 0], [0, 0, 1, 1]),
+                "x": np.array([[5.0, 6.0]]),
+                "y": np.array([[5.0, 6.0]]),
+            },
+        )
+        np.testing.assert_array_equal(load_path_file(path), SQUARE)
+
+    def test_only_x_says_what_a_path_can_be(self, tmp_path: Path) -> None:
+        path = savemat(tmp_path / "x.mat", {"x": np.array([[0.0, 1.0, 2.0]])})
+        raises_path_error(path, "holds no path: .* or numeric vectors x and y")
