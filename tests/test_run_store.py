@@ -389,3 +389,17 @@ def test_readers_see_whole_batches_while_the_writer_appends(store: RunStore) -> 
     assert min(reads) > 0
     assert store.get_run(run_id).n_rows == n_batches * BATCH
     assert store.integrity_ok()
+
+
+def test_finishing_a_run_may_update_its_description(store: RunStore) -> None:
+    meta = {"path": [[0.0, 0.0], [1.0, 0.0]], "path_origin": {"kind": "scenario"}, "speed": 0.3}
+    kept = store.start_run("path1", MISSION_COLUMNS, meta)
+    changed = store.start_run("path1", MISSION_COLUMNS, meta)
+    store.finish_run(kept, "done", {})
+    update = {"path": [[5.0, 5.0], [6.0, 5.0]], "path_origin": {"kind": "sent"}, "path_changes": 1}
+    store.finish_run(changed, "stopped", {}, update)
+    assert store.get_run(kept).meta == meta
+    assert store.get_run(changed).meta == {**meta, **update}
+    with pytest.raises(RunStoreError):  # an ended run keeps its description
+        store.finish_run(changed, "done", {}, {"path": []})
+    assert store.get_run(changed).meta == {**meta, **update}

@@ -16,19 +16,34 @@ def _points(meta: dict[str, object]) -> int:
 
 
 def run_label(info: RunInfo) -> tuple[str, str | None]:
-    """The run's label and its path origin's kind (None for runs stored without one)."""
+    """The run's label and its path origin's kind (None for runs stored without one).
+
+    A run during which new paths were set names where it started and the path it ended on
+    (the one its metrics and replay use): ``scenario path1, then sent path (2 points)``."""
     origin = info.meta.get("path_origin")
+    kind, label = _origin_label(origin, info.scenario, _points(info.meta))
+    changes = info.meta.get("path_changes")
+    first = info.meta.get("first_path_origin")
+    if isinstance(changes, int) and changes > 0 and isinstance(first, dict):
+        _, started = _origin_label(first, info.scenario, None)
+        more = "" if changes == 1 else f"{changes} more paths, last "
+        label = f"{started}, then {more}{label}"
+    return label, kind
+
+
+def _origin_label(origin: object, scenario: str, points: int | None) -> tuple[str | None, str]:
+    """(kind, words) of one path origin; ``points`` shown when known."""
     kind = origin.get("kind") if isinstance(origin, dict) else None
     name = origin.get("name") if isinstance(origin, dict) else None
-    n = _points(info.meta)
+    count = "" if points is None else f" ({points} points)"
     if kind == "file":
         shown = f" {name}" if isinstance(name, str) and name else ""
-        return f"uploaded path{shown} ({n} points)", kind
+        return kind, f"uploaded path{shown}{count}"
     if kind == "drawn":
-        return f"drawn path ({n} points)", kind
+        return kind, f"drawn path{count}"
     if kind == "sent":
-        return f"sent path ({n} points)", kind
-    return f"scenario {info.scenario}", kind if kind == "scenario" else None
+        return kind, f"sent path{count}"
+    return (kind if kind == "scenario" else None), f"scenario {scenario}"
 
 
 def _moment(text: str | None) -> datetime | None:

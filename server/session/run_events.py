@@ -69,6 +69,9 @@ class RunEnded:
     status: str
     record: MissionRecord
     goal_radius_m: float
+    meta_update: dict[str, object] | None = None
+    """What the run's description (``RunStarted.meta``) says differently at its end: the path
+    and its origin when a new path was set during the run (``run_recorder.path_meta``)."""
 
 
 @dataclass(frozen=True)

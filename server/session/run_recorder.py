@@ -71,6 +71,22 @@ def mission_record(twin: Twin, mission: MissionTracker) -> MissionRecord:
     )
 
 
+def _origin(twin: Twin) -> dict[str, object]:
+    return {"kind": twin.path_origin.kind, "name": twin.path_origin.name}
+
+
+def path_meta(twin: Twin, first_origin: dict[str, object], changes: int) -> dict[str, object]:
+    """The run's path description when ``changes`` new paths were set during it: the path in
+    force at its end (the one its metrics measure against) and its origin, where the run
+    started from (``first_path_origin``) and how many paths were set (``path_changes``)."""
+    return {
+        "path": twin.path.tolist(),
+        "path_origin": _origin(twin),
+        "first_path_origin": first_origin,
+        "path_changes": changes,
+    }
+
+
 class RunRecorder:
     """Starts, feeds and ends the stored run of each mission (simulation thread only)."""
 
@@ -95,6 +111,8 @@ class RunRecorder:
         self._pending: list[NDArray[np.float64]] = []
         self._flushed_at = 0.0
         self._capture = ReplayCapture()
+        self._path_version = 0
+        self._first_origin: dict[str, object] = {}
 
     def observe(self, twin: Twin) -> None:
         """Start, feed or end the stored run of the current mission (after every step)."""
@@ -135,9 +153,11 @@ class RunRecorder:
         self._pending = []
         self._flushed_at = time.monotonic()
         sample = twin.sample_xy
+        self._path_version = twin.snapshot.path_version
+        self._first_origin = _origin(twin)
         meta: dict[str, object] = {
             "path": twin.path.tolist(),
-            "path_origin": {"kind": twin.path_origin.kind, "name": twin.path_origin.name},
+            "path_origin": self._first_origin,
             "speed_mps": float(twin.snapshot.speed_set_mps),
             "sample_xy": None if sample is None else [float(v) for v in sample],
             "replay": {"nq": int(twin.sim.model.nq), "joints": qpos_layout(twin.sim.model)},
@@ -185,6 +205,9 @@ class RunRecorder:
         assert self._run is not None
         self._flush()
         record = mission_record(twin, self._mission)
-        self._sink(RunEnded(self._run, status, record, self._scenario.drive.goal_radius_m))
+        changes = twin.snapshot.path_version - self._path_version
+        update = path_meta(twin, self._first_origin, changes) if changes > 0 else None
+        radius = self._scenario.drive.goal_radius_m
+        self._sink(RunEnded(self._run, status, record, radius, update))
         self._capture.end()
         self._run = None

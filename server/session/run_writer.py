@@ -93,4 +93,5 @@ class RunWriter:
         elif isinstance(event, RunLogged):
             self.store.append_events(handle.run_id, event.events)
         elif isinstance(event, RunEnded):
-            self.store.finish_run(handle.run_id, event.status, stored_metrics(event))
+            metrics = stored_metrics(event)
+            self.store.finish_run(handle.run_id, event.status, metrics, event.meta_update)

@@ -289,8 +289,16 @@ class RunStore:
             )
             insert_frames(conn, run_id, frames)
 
-    def finish_run(self, run_id: int, status: str, metrics: Mapping[str, object]) -> None:
-        """End a running run with ``status`` ("done", "failed" or "stopped") and its metrics."""
+    def finish_run(
+        self,
+        run_id: int,
+        status: str,
+        metrics: Mapping[str, object],
+        meta_update: Mapping[str, object] | None = None,
+    ) -> None:
+        """End a running run with ``status`` ("done", "failed" or "stopped") and its metrics;
+        ``meta_update``: keys of its description that changed during the run (they replace
+        those given at ``start_run``)."""
         if status not in FINISH_STATUSES:
             raise RunStoreError(
                 f"a run finishes as one of {sorted(FINISH_STATUSES)}, not {status!r}"
@@ -299,10 +307,15 @@ class RunStore:
         metrics_json = to_json(metrics, "metrics")
         now = self._now()
         with self._write() as conn:
+            meta_json: str | None = None
+            if meta_update:
+                row = conn.execute("SELECT meta FROM runs WHERE id = ?", (run_id,)).fetchone()
+                meta = json.loads(row[0]) if row is not None and row[0] else {}
+                meta_json = to_json({**meta, **meta_update}, "meta")
             updated = conn.execute(
-                "UPDATE runs SET status = ?, metrics = ?, ended_at = ?, updated_at = ?"
-                " WHERE id = ? AND status = ?",
-                (str(status), metrics_json, now, now, run_id, RunStatus.RUNNING.value),
+                "UPDATE runs SET status = ?, metrics = ?, ended_at = ?, updated_at = ?,"
+                " meta = COALESCE(?, meta) WHERE id = ? AND status = ?",
+                (str(status), metrics_json, now, now, meta_json, run_id, RunStatus.RUNNING.value),
             )
             if updated.rowcount != 1:
                 raise RunStoreError(f"run {run_id} is no longer running")

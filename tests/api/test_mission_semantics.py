@@ -190,3 +190,21 @@ def test_a_latched_fault_names_the_hold_and_resume_is_refused(settings: Settings
         cleared = accepted(client, "POST", "/api/faults/clear")["state"]
         assert cleared["mode"] == "paused" and cleared["safety"]["hold_reason"] is None
         assert accepted(client, "POST", "/api/mission/resume")["state"]["mode"] == "driving"
+
+
+def test_a_run_whose_path_changed_is_stored_with_the_path_it_ended_on(
+    db_client: TestClient,
+) -> None:
+    client = db_client
+    accepted(client, "POST", "/api/mission/start")
+    wait_for(lambda: moving(client), timeout_s=20.0)
+    accepted(client, "PUT", "/api/path", {"waypoints": CURVE_AWAY})  # a new path mid-drive
+    wait_for(lambda: state(client)["mode"] in ("done", "failed"), timeout_s=120.0)
+    run = wait_for(lambda: (r := runs(client)) and r[0]["status"] != "running" and r[0])
+    assert run["label"] == "scenario tiny, then sent path (2 points)", run
+    assert run["path_origin"] == "sent"
+    replay = strict_json(client.get(f"/api/runs/{run['id']}/replay", params={"qpos": "false"}))
+    assert replay["path"] == CURVE_AWAY  # the path the metrics measure against
+    metrics = strict_json(client.get(f"/api/runs/{run['id']}/metrics"))
+    length = math.hypot(CURVE_AWAY[1][0] - CURVE_AWAY[0][0], CURVE_AWAY[1][1] - CURVE_AWAY[0][1])
+    assert metrics["path_length_m"] == pytest.approx(length, rel=1e-9)
