@@ -35,6 +35,22 @@ def distance_to_polyline(
     return result
 
 
+def signed_path_error(
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+    side: NDArray[np.float64],
+    waypoints: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """The metrics' cross-track error with a side [m]: ``distance_to_polyline`` signed like
+    ``side`` (the telemetry's ``cross_track``, > 0 = rover left of the path).
+
+    It equals the telemetry's ``cross_track`` along the path; past the path's end the
+    controller measures the lateral offset alone, this the distance to the end point (the
+    overshoot counts), as ``cross_track_rms_m`` and ``cross_track_max_m`` do."""
+    out: NDArray[np.float64] = np.copysign(distance_to_polyline(px, py, waypoints), side)
+    return out
+
+
 def path_length(waypoints: NDArray[np.float64]) -> float:
     """Length of the polyline [m]."""
     return float(np.linalg.norm(np.diff(waypoints, axis=0), axis=1).sum())

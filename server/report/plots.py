@@ -98,7 +98,6 @@ def write_all_plots(
         "attitude": plot_attitude,
         "suspension": plot_suspension,
         "torques": plot_torques,
-        "cross_track": plot_cross_track,
         "arm_joints": plot_arm_joints,
         "arm_torques": plot_arm_torques,
         "slip": plot_slip,
@@ -115,6 +114,8 @@ def write_all_plots(
             continue
         if figure == "arm_ee_path":
             written.append(plot_arm_ee_path(telemetry, out_dir, arm_waypoints))
+        elif figure == "cross_track":
+            written.append(plot_cross_track(telemetry, out_dir, waypoints))
         else:
             written.append(simple[figure](telemetry, out_dir))
     return written

@@ -18,6 +18,7 @@ from server.report.figure_style import (
     save_figure,
     time_axes,
 )
+from server.report.metrics import signed_path_error
 from server.report.telemetry_columns import (
     ATTITUDE,
     NEEDS,
@@ -112,7 +113,7 @@ def plot_path_xy(
     title = "Rover path: desired vs actual"
     if "cross_track" in telemetry:
         mask, note = _driving_mask(telemetry, n)
-        stats = _rms_max(telemetry_column(telemetry, "cross_track")[mask])
+        stats = _rms_max(_cross_track(telemetry, waypoints)[mask])
         if stats is not None:
             title += f"\ncross-track error ({note}): RMS {stats[0]:.3f} m, max {stats[1]:.3f} m"
     ax.set_title(title)
@@ -253,14 +254,27 @@ def plot_torques(telemetry: Telemetry, out_dir: Path) -> Path:
     return save_figure(fig, out_dir, "torques.png")
 
 
-def plot_cross_track(telemetry: Telemetry, out_dir: Path) -> Path:
+def _cross_track(telemetry: Telemetry, waypoints: FloatArray | None) -> FloatArray:
+    """The cross-track error of each row [m]: the metrics' (``signed_path_error``, the
+    overshoot past the path's end included) when the path is known, else the telemetry's."""
+    side = telemetry_column(telemetry, "cross_track")
+    if waypoints is None or "x" not in telemetry or "y" not in telemetry:
+        return side
+    x, y = telemetry_column(telemetry, "x"), telemetry_column(telemetry, "y")
+    return signed_path_error(x, y, side, np.asarray(waypoints, dtype=np.float64)[:, :2])
+
+
+def plot_cross_track(
+    telemetry: Telemetry, out_dir: Path, waypoints: FloatArray | None = None
+) -> Path:
     """``cross_track.png``: cross-track error [m] with ±RMS lines (RMS over the driving
-    phase when ``phase`` marks one, else over every sample)."""
+    phase when ``phase`` marks one, else over every sample); with the desired path
+    ``waypoints`` (N, 2) [m], the same error as the metrics (``_cross_track``)."""
     require_columns(telemetry, NEEDS["cross_track"], "cross_track")
     n = n_rows(telemetry)
     idx = plot_indices(0, n)
     t = telemetry_column(telemetry, "t")
-    e = telemetry_column(telemetry, "cross_track")
+    e = _cross_track(telemetry, waypoints)
     fig = new_figure()
     ax = fig.add_subplot()
     ax.plot(t[idx], e[idx], color="tab:blue", label="cross-track error")
