@@ -230,7 +230,7 @@ def _run(args: argparse.Namespace) -> int:
     result = _run_with_progress(twin, speed, quiet=args.quiet, recorder=recorder)
     metrics = write_report(out_dir, twin, result, plots=not args.no_plots)
     if recorder is not None:
-        _video(twin, recorder, out_dir)
+        _video(twin, recorder, out_dir, quiet=args.quiet)
     _summary(metrics, out_dir)
     return EXIT_OK if metrics["mission_success"] else EXIT_MISSION_FAILED
 
@@ -275,16 +275,26 @@ def _check_report_folder(out_dir: Path) -> None:
         raise InputError(f"--report {out_dir}: is not writable")
 
 
-def _video(twin: Twin, recorder: StateRecorder, out_dir: Path) -> None:
-    """Render mission.mp4; a machine without offscreen GL gets a warning, not a failure."""
+def _video(twin: Twin, recorder: StateRecorder, out_dir: Path, *, quiet: bool) -> None:
+    """Render mission.mp4 (a progress bar in frames); a machine without offscreen GL gets a
+    warning, not a failure."""
     try:
-        render_video(
-            twin.sim.model,
-            recorder.states,
-            out_dir / "mission.mp4",
-            twin.sim.ids.chassis_body,
-            float(twin.log.rows[0, twin.layout.index["yaw"]]) if len(twin.log) else 0.0,
-        )
+        with tqdm(
+            total=len(recorder.states),
+            unit="frame",
+            disable=quiet,
+            file=sys.stderr,
+            desc="mission.mp4",
+            leave=False,
+        ) as bar:
+            render_video(
+                twin.sim.model,
+                recorder.states,
+                out_dir / "mission.mp4",
+                twin.sim.ids.chassis_body,
+                float(twin.log.rows[0, twin.layout.index["yaw"]]) if len(twin.log) else 0.0,
+                on_frame=bar.update,
+            )
     except VideoUnavailableError as err:
         print(f"rovertwin: warning: no video: {err}", file=sys.stderr)
 

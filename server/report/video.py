@@ -9,6 +9,7 @@ offscreen OpenGL: ``MUJOCO_GL=osmesa`` with the system's OSMesa library (Debian:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -67,8 +68,10 @@ def render_video(
     track_body: int,
     heading_rad: float,
     settings: VideoSettings | None = None,
+    on_frame: Callable[[], None] | None = None,
 ) -> Path:
-    """Render ``states`` (one ``qpos`` each) to an H.264 MP4 at ``out``; returns ``out``."""
+    """Render ``states`` (one ``qpos`` each) to an H.264 MP4 at ``out``; returns ``out``.
+    ``on_frame()`` is called after each frame is written (a progress bar's tick)."""
     s = settings or VideoSettings()
     try:
         import imageio.v2 as imageio
@@ -93,6 +96,8 @@ def render_video(
                 mujoco.mj_forward(model, data)
                 renderer.update_scene(data, cam)
                 append(renderer.render())
+                if on_frame is not None:
+                    on_frame()
     finally:
         renderer.close()
     return out
