@@ -146,9 +146,10 @@ def parse_spec(doc: Mapping[str, Any], base: Path | None = None) -> CampaignSpec
     for key in doc:
         if key not in _FIELDS:
             raise SpecError(f"{key}: unknown field (known: {', '.join(_FIELDS)})", str(key))
-    for key in ("name", "scenario", "runs", "seed"):
+    required = ("name", "scenario", "runs", "seed")
+    for key in required:
         if key not in doc:
-            raise SpecError(f"{key}: missing", key)
+            raise SpecError(f"{key}: missing (a spec needs {', '.join(required)})", key)
     name = _text(doc, "name")
     if not _NAME.fullmatch(name):
         raise SpecError("name: 1-100 letters, digits, '_', '-' or '.'", "name")

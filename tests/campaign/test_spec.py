@@ -166,3 +166,13 @@ def test_the_cli_names_a_spec_file_once(
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"rovertwin: error: {spec}: {message}"), err
     assert err.count("c1.toml") == 1, err
+
+
+@pytest.mark.parametrize("key", ["name", "scenario", "runs", "seed"])
+def test_a_missing_required_field_names_every_required_one(short_scenario: Path, key: str) -> None:
+    doc = sweep(short_scenario)
+    del doc[key]
+    with pytest.raises(SpecError) as err:
+        parse_spec(doc)
+    assert err.value.field == key
+    assert err.value.message == f"{key}: missing (a spec needs name, scenario, runs, seed)"
