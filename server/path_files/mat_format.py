@@ -139,8 +139,9 @@ def _choose_variable(variables: dict[str, Any], where: str) -> str:
         return candidates[0]
     if candidates:
         raise PathError(
-            f"{where}: holds several paths ({', '.join(candidates)}): choose one with "
-            f"FILE.mat:NAME, e.g. {where}:{candidates[0]}",
+            f"{where}: holds several paths ({', '.join(candidates)}): name the one to use"
+            f" ({where}:{candidates[0]} on the command line, struct={candidates[0]} in an"
+            " upload)",
             "file",
         )
     listed = ", ".join(variables) if variables else "none"
