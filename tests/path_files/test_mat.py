@@ -17,8 +17,8 @@ class TestMat:
     def test_seed_layout_needs_a_name(self, seed_mat: Path) -> None:
         err = raises_path_error(
             seed_mat,
-            r"holds several paths \(rover_path1, rover_path2\): name the one to use \(.*:rover_path1"
-            r" on the command line, struct=rover_path1 in an upload\)",
+            r"holds several paths \(rover_path1, rover_path2\): name the one to use"
+            r" \(.*:rover_path1 on the command line, struct=rover_path1 in an upload\)",
         )
         assert err.field == "file"
 
