@@ -193,7 +193,10 @@ def test_overrides_replace_the_files_values() -> None:
         ({"drive.speed_mps": 5.0}, "drive.speed_mps: 5 is outside [0, 2]"),
         ({"drive.speed_mps": math.nan}, "drive.speed_mps: must be finite, got nan"),
         ({"drive.speed_mps": "fast"}, "drive.speed_mps: expected a number, got 'fast'"),
-        ({"drive.speed_mps": 1.5}, "drive.speed_mps: exceeds drive.max_speed_mps"),
+        (
+            {"drive.speed_mps": 1.5},
+            "drive.speed_mps: 1.5 m/s exceeds drive.max_speed_mps (1 m/s)",
+        ),
         ({"rover.grousers_per_wheel": 24.5}, "rover.grousers_per_wheel: expected an integer"),
         ({"arm.home_seed_deg": [0.0, 400.0]}, "arm.home_seed_deg.1: 400 is outside [-360, 360]"),
         ({"arm.waypoints.home.xyz_m": [0.0, 0.0]}, "arm.waypoints.home.xyz_m: expected 3 values"),

@@ -85,7 +85,10 @@ class DriveTable(Section):
     @model_validator(mode="after")
     def _speed_within_max(self) -> DriveTable:
         if self.speed_mps > self.max_speed_mps:
-            raise ValueError("speed_mps: exceeds drive.max_speed_mps")
+            raise ValueError(
+                f"speed_mps: {self.speed_mps:g} m/s exceeds drive.max_speed_mps"
+                f" ({self.max_speed_mps:g} m/s)"
+            )
         return self
 
 
