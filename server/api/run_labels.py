@@ -21,29 +21,29 @@ def run_label(info: RunInfo) -> tuple[str, str | None]:
     A run during which new paths were set names where it started and the path it ended on
     (the one its metrics and replay use): ``scenario path1, then sent path (2 points)``."""
     origin = info.meta.get("path_origin")
-    kind, label = _origin_label(origin, info.scenario, _points(info.meta))
+    label, kind = _origin_label(origin, info.scenario, _points(info.meta))
     changes = info.meta.get("path_changes")
     first = info.meta.get("first_path_origin")
     if isinstance(changes, int) and changes > 0 and isinstance(first, dict):
-        _, started = _origin_label(first, info.scenario, None)
+        started, _ = _origin_label(first, info.scenario, None)
         more = "" if changes == 1 else f"{changes} more paths, last "
         label = f"{started}, then {more}{label}"
     return label, kind
 
 
-def _origin_label(origin: object, scenario: str, points: int | None) -> tuple[str | None, str]:
-    """(kind, words) of one path origin; ``points`` shown when known."""
+def _origin_label(origin: object, scenario: str, points: int | None) -> tuple[str, str | None]:
+    """(words, kind) of one path origin, as ``run_label``; ``points`` shown when known."""
     kind = origin.get("kind") if isinstance(origin, dict) else None
     name = origin.get("name") if isinstance(origin, dict) else None
     count = "" if points is None else f" ({points} points)"
     if kind == "file":
         shown = f" {name}" if isinstance(name, str) and name else ""
-        return kind, f"uploaded path{shown}{count}"
+        return f"uploaded path{shown}{count}", kind
     if kind == "drawn":
-        return kind, f"drawn path{count}"
+        return f"drawn path{count}", kind
     if kind == "sent":
-        return kind, f"sent path{count}"
-    return (kind if kind == "scenario" else None), f"scenario {scenario}"
+        return f"sent path{count}", kind
+    return f"scenario {scenario}", kind if kind == "scenario" else None
 
 
 def _moment(text: str | None) -> datetime | None:

@@ -115,7 +115,11 @@ def run_campaign(
     todo = [p for p in plan_runs(spec) if p.index not in done]
     token = f"rovertwin-campaign-{uuid.uuid4().hex[:12]}"
     local = address is None
-    n_workers = local_workers(workers, len(todo)) if local else (workers or default_workers())
+    n_workers = (
+        local_workers(workers, len(todo))
+        if local
+        else (default_workers() if workers is None else workers)
+    )
     tasks = [
         RunTask(
             p.index,
